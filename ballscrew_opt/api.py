@@ -21,10 +21,10 @@ from ballscrew_opt.problem_io import load_problem
 from ballscrew_opt.spec import Problem
 
 if TYPE_CHECKING:  # pragma: no cover - types only
-    from ballscrew_opt.control.tuning import TuneResult
-    from ballscrew_opt.simulation.study import RunReport
     from ballscrew_opt.sizing.evaluate import SizingResult
     from ballscrew_opt.solving import SolveReport
+    from ballscrew_opt.studies.simulate import RunReport
+    from ballscrew_opt.studies.tune import TuneResult
     from ballscrew_opt.trajectory import Trajectory
 
 ProblemLike = Problem | str | Path | None
@@ -142,7 +142,7 @@ def simulate(
         ``.to_dict()`` equals ``bsopt simulate --json`` with the same settings;
         ``.metrics`` holds arrays of shape (plants,), ``.result`` the kept histories.
     """
-    from ballscrew_opt.simulation.study import simulate_problem
+    from ballscrew_opt.studies.simulate import simulate_problem
 
     with _parameters():
         for name, value in (("tolerance_rad", tolerance_rad),
@@ -169,7 +169,7 @@ def tune(problem: ProblemLike = None, **options: Any) -> TuneResult:
     ----------
     problem : Problem, path or None
     **options
-        Passed to :func:`ballscrew_opt.control.tuning.tune` (``plants``,
+        Passed to :func:`ballscrew_opt.studies.tune.tune` (``plants``,
         ``horizon_s``, ``tolerance_rad``, ``progress``, ...).
 
     Returns
@@ -178,7 +178,7 @@ def tune(problem: ProblemLike = None, **options: Any) -> TuneResult:
         ``.to_dict()`` equals ``bsopt tune --json``: ``c_per_s``, ``reaching_margin``,
         ``boundary_layer_rad_s``, ``plan_margin``, ``worst_settling_s``, ...
     """
-    from ballscrew_opt.control.tuning import tune as _tune
+    from ballscrew_opt.studies.tune import tune as _tune
 
     with _parameters():
         return _tune(_problem(problem), **options)

@@ -28,8 +28,8 @@ import time
 import numpy as np
 
 from ballscrew_opt import load_problem
-from ballscrew_opt.identification.adaptive import adapt
 from ballscrew_opt.simulation.plant import MONTE_CARLO_FREQUENCY_BAND_HZ, make_plants
+from ballscrew_opt.studies.adapt import adapt
 
 CLASSES = ("none", "constant", "sinusoid", "random", "coulomb", "constant +D", "constant -D")
 
@@ -78,7 +78,7 @@ def _stats(result) -> dict:
 
 def run(n: int = 200, moves: int = 6, seed: int = 0) -> dict:
     """The study's numbers (see the module docstring)."""
-    from ballscrew_opt.control.tuning import tune
+    from ballscrew_opt.studies.tune import tune
 
     problem = load_problem()
     start = time.perf_counter()

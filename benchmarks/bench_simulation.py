@@ -44,10 +44,10 @@ import baseline_simulation as baseline  # noqa: E402
 from ballscrew_opt.closed_form import closed_form_arrival  # noqa: E402
 from ballscrew_opt.control import ImprovedGSMC  # noqa: E402
 from ballscrew_opt.problem_io import load_problem  # noqa: E402
-from ballscrew_opt.simulation import study  # noqa: E402
 from ballscrew_opt.simulation.batch import SimulationOptions, SimulationRun, simulate  # noqa: E402
 from ballscrew_opt.simulation.metrics import compute_metrics  # noqa: E402
 from ballscrew_opt.simulation.plant import monte_carlo_plants, nominal_plants  # noqa: E402
+from ballscrew_opt.studies import simulate as study  # noqa: E402
 
 HORIZON_S = 1.2
 TOLERANCE_COUNTS = 10.0

@@ -1,6 +1,6 @@
 """Benchmark: `tune` on the paper's rig (issue 9, item 4: at most 20 s on 2 cores).
 
-Runs the whole search of :func:`ballscrew_opt.control.tuning.tune` on the 24
+Runs the whole search of :func:`ballscrew_opt.studies.tune.tune` on the 24
 vertex x disturbance plants of ``problems/choi_son_experiment.toml`` and prints
 the wall time, the CPU time of this process, the settings simulated and the
 setting found beside the documented one (eta = 0.1 V, phi = 2 rad/s, c = 30 1/s,
@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ballscrew_opt.control.tuning import tune
 from ballscrew_opt.problem_io import load_problem
+from ballscrew_opt.studies.tune import tune
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from run_all import _cpu_model  # noqa: E402  (one place that reads the CPU model)

@@ -117,8 +117,8 @@ def adapt(
     the fixed robust plan and the plant's own robust optimum.
     """
     from ballscrew_opt.errors import SpecError
-    from ballscrew_opt.identification.adaptive import adapt as run_adapt
-    from ballscrew_opt.simulation.study import Setting, plant_set
+    from ballscrew_opt.studies.adapt import adapt as run_adapt
+    from ballscrew_opt.studies.simulate import Setting, plant_set
     from bsopt.common import given, refuse_ignored
 
     if moves < 1:
@@ -160,7 +160,7 @@ def adapt(
     batch = (plant_set(problem, plants, n=n, seed=seed, disturbance=disturbance, beta=beta,
                        alpha=alpha) if plants == "nominal" else plant_set(problem, plants, n, seed))
     if setting == "tune":
-        from ballscrew_opt.control.tuning import tune
+        from ballscrew_opt.studies.tune import tune
 
         tuned = with_progress("tuning on the prior box", lambda progress: tune(
             problem, progress=progress))

@@ -195,7 +195,7 @@ def simulate(
         from ballscrew_opt.report.output import check_output_file
 
         check_output_file(log, "--log", force, suffixes=(".csv",))
-    from ballscrew_opt.simulation.study import HISTORY_PLANTS, simulate_problem
+    from ballscrew_opt.studies.simulate import HISTORY_PLANTS, simulate_problem
 
     limit_names = {"n": "--n" if plants == "monte-carlo" else "--plants", "horizon": "--horizon",
                    "substeps": "--substeps", "sample_time": "controller.sample_time_s",

@@ -18,7 +18,7 @@ _PAIRS = (
 
 def table1(problem_path: ProblemArgument = None, json_output: JsonOption = False) -> None:
     """Reproduce Table 1: closed form, improved GSMC, GSMC and SMC (paper vs ours)."""
-    from ballscrew_opt.simulation.study import table1 as build
+    from ballscrew_opt.studies.simulate import table1 as build
 
     data = build(read_problem(problem_path))
     if json_output:

@@ -132,11 +132,11 @@ def tune(
     disturbance plants; a setting counts only if every plant settles and no
     request leaves the input limits.
     """
-    from ballscrew_opt.control.tuning import tune as run_tune
-    from ballscrew_opt.control.tuning import write_tuned_problem
     from ballscrew_opt.errors import InfeasibleError, SpecError
     from ballscrew_opt.problem_io import default_problem_path
-    from ballscrew_opt.simulation.study import default_tolerance_rad
+    from ballscrew_opt.studies.simulate import default_tolerance_rad
+    from ballscrew_opt.studies.tune import tune as run_tune
+    from ballscrew_opt.studies.tune import write_tuned_problem
 
     if tolerance_counts is not None and not (math.isfinite(tolerance_counts)
                                              and tolerance_counts > 0):

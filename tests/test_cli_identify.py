@@ -83,7 +83,7 @@ def test_dishonest_log_warns_and_keeps_the_prior(tmp_path):
     from ballscrew_opt.control.sliding import ImprovedGSMC
     from ballscrew_opt.simulation.batch import SimulationOptions, simulate_batch
     from ballscrew_opt.simulation.plant import make_plants
-    from ballscrew_opt.simulation.study import plan_trajectory
+    from ballscrew_opt.studies.simulate import plan_trajectory
 
     problem = load_problem(PROBLEM)
     plan = plan_trajectory(problem, "time-optimal", 0.183)

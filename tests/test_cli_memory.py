@@ -22,7 +22,7 @@ def _raise_memory_error(*args, **kwargs):
 
 
 def test_memory_error_is_one_line_exit_2_in_cli_runner(monkeypatch):
-    import ballscrew_opt.simulation.study as study
+    import ballscrew_opt.studies.simulate as study
     from bsopt.app import app
 
     monkeypatch.setattr(study, "simulate_problem", _raise_memory_error)
@@ -40,7 +40,7 @@ def test_memory_error_in_a_shell_has_no_traceback():
     code = (
         "import sys\n"
         "import tests.test_cli_memory as t\n"
-        "import ballscrew_opt.simulation.study as study\n"
+        "import ballscrew_opt.studies.simulate as study\n"
         "study.simulate_problem = t._raise_memory_error\n"
         "sys.argv = ['bsopt', 'simulate', '--plants', 'monte-carlo', '--n', '1e9', "
         "'--no-limit']\n"

@@ -24,7 +24,7 @@ from ballscrew_opt.identification.log import (
 from ballscrew_opt.plan_io import problem_digest
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate_batch
 from ballscrew_opt.simulation.plant import make_plants, monte_carlo_plants
-from ballscrew_opt.simulation.study import plan_trajectory
+from ballscrew_opt.studies.simulate import plan_trajectory
 
 # A setting that settles every vertex plant of the rig (docs/tuning.md); only an input here.
 SETTING = dict(c_per_s=81.8, reaching_margin=0.0125, boundary_layer_rad_s=1.96)

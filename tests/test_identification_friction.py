@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from ballscrew_opt import load_problem
-from ballscrew_opt.identification.adaptive import _box_law, robust_plan, zoh_reaching_floor
 from ballscrew_opt.identification.bounds import identify_friction
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate
 from ballscrew_opt.simulation.plant import COULOMB_VELOCITY_RAD_S, make_plants
-from ballscrew_opt.simulation.study import Setting
+from ballscrew_opt.studies.adapt import _box_law, robust_plan, zoh_reaching_floor
+from ballscrew_opt.studies.simulate import Setting
 
 C_MIN, C_MAX = 0.05, 0.3  # V: a friction band of the rig's order (its D is 0.03 V)
 SETTING = Setting(reaching_margin=0.0125, boundary_layer_rad_s=1.96, c_per_s=81.8,

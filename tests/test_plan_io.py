@@ -25,8 +25,8 @@ from ballscrew_opt.plan_io import (
 from ballscrew_opt.planning.casadi_ocp import solve_casadi
 from ballscrew_opt.planning.exact import BangBangTrajectory, solve_exact
 from ballscrew_opt.simulation.batch import SimulationOptions
-from ballscrew_opt.simulation.study import build_controller, plan_trajectory, plant_set, run
 from ballscrew_opt.solving import time_optimal_plan
+from ballscrew_opt.studies.simulate import build_controller, plan_trajectory, plant_set, run
 from ballscrew_opt.trajectory import PiecewiseConstantJerk, SampledTrajectory, TriangularProfile
 
 HEADER = ("t_s,position_rad,velocity_rad_s,acceleration_rad_s2,jerk_rad_s3,tau_high,tau_low,"

@@ -363,9 +363,9 @@ def _legend_texts(ax) -> list[str]:
 
 def test_closed_loop_figure_shows_error_band_and_labelled_inputs():
     from ballscrew_opt.report.figures_simulation import closed_loop_figure
-    from ballscrew_opt.simulation import study
     from ballscrew_opt.simulation.batch import SimulationOptions
     from ballscrew_opt.simulation.plant import nominal_plants
+    from ballscrew_opt.studies import simulate as study
 
     problem = load_problem()
     tol = study.default_tolerance_rad(problem)
@@ -701,9 +701,9 @@ def test_adaptive_section_is_numbered_and_has_its_figures(adaptive_axis):
 
 
 def test_adaptive_section_numbers_match_an_independent_adapt_run(adaptive_axis):
-    from ballscrew_opt.identification.adaptive import adapt, own_optimum_s
     from ballscrew_opt.simulation.plant import nominal_plants
-    from ballscrew_opt.simulation.study import Setting
+    from ballscrew_opt.studies.adapt import adapt, own_optimum_s
+    from ballscrew_opt.studies.simulate import Setting
 
     out, md, data = adaptive_axis
     problem = load_problem(out.parent / "axis.toml")

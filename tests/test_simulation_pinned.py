@@ -226,7 +226,7 @@ def test_metrics_equal_the_pinned_values(name, pinned, cases, tables):
 
 
 def _table1_numbers() -> list[dict]:
-    from ballscrew_opt.simulation.study import table1
+    from ballscrew_opt.studies.simulate import table1
 
     rows = table1(load_problem())["ours"]
     return [{k: ("nan" if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}

@@ -1,4 +1,4 @@
-"""Controller tuning (`ballscrew_opt.control.tuning`, `bsopt tune`; docs/tuning.md)."""
+"""Controller tuning (`ballscrew_opt.studies.tune`, `bsopt tune`; docs/tuning.md)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,15 @@ from typer.testing import CliRunner
 
 from ballscrew_opt import load_problem
 from ballscrew_opt.control.sliding import ImprovedGSMC
-from ballscrew_opt.control.tuning import (
+from ballscrew_opt.errors import SpecError
+from ballscrew_opt.simulation.batch import SimulationOptions, simulate_batch
+from ballscrew_opt.studies.simulate import (
+    Setting,
+    default_tolerance_rad,
+    plan_trajectory,
+    plant_set,
+)
+from ballscrew_opt.studies.tune import (
     SettingsBatchGSMC,
     default_horizon_s,
     sample_grid,
@@ -20,14 +28,6 @@ from ballscrew_opt.control.tuning import (
     simulate_setting,
     tile_plants,
     tune,
-)
-from ballscrew_opt.errors import SpecError
-from ballscrew_opt.simulation.batch import SimulationOptions, simulate_batch
-from ballscrew_opt.simulation.study import (
-    Setting,
-    default_tolerance_rad,
-    plan_trajectory,
-    plant_set,
 )
 from bsopt.app import app
 
@@ -168,7 +168,7 @@ def test_rig_is_at_least_as_good_as_the_documented_setting(rig_result, paper_pro
 def test_written_file_gives_the_same_worst_settling(rig_result, tmp_path, monkeypatch):
     # The CLI's --json and --write on the tuned result (the search itself is the
     # fixture's: the CLI's tune() is replaced so it does not run twice).
-    monkeypatch.setattr("ballscrew_opt.control.tuning.tune", lambda problem, **kw: rig_result)
+    monkeypatch.setattr("ballscrew_opt.studies.tune.tune", lambda problem, **kw: rig_result)
     out = tmp_path / "tuned.toml"
     result = runner.invoke(app, ["tune", "--json", "--write", str(out)])
     assert result.exit_code == 0, result.stderr
@@ -214,7 +214,7 @@ def test_written_file_gives_the_same_worst_settling(rig_result, tmp_path, monkey
 def test_json_is_the_results_to_dict(rig_result, monkeypatch):
     from ballscrew_opt.jsonout import dumps
 
-    monkeypatch.setattr("ballscrew_opt.control.tuning.tune", lambda problem, **kw: rig_result)
+    monkeypatch.setattr("ballscrew_opt.studies.tune.tune", lambda problem, **kw: rig_result)
     result = runner.invoke(app, ["tune", "--json"])
     assert result.exit_code == 0, result.stderr
     assert json.loads(result.stdout) == json.loads(dumps(rig_result.to_dict()))
@@ -222,7 +222,7 @@ def test_json_is_the_results_to_dict(rig_result, monkeypatch):
 
 @pytest.mark.slow
 def test_table_fits_80_columns(rig_result, monkeypatch):
-    monkeypatch.setattr("ballscrew_opt.control.tuning.tune", lambda problem, **kw: rig_result)
+    monkeypatch.setattr("ballscrew_opt.studies.tune.tune", lambda problem, **kw: rig_result)
     result = runner.invoke(app, ["tune"], env={"COLUMNS": "80"})
     assert result.exit_code == 0, result.stderr
     assert result.stderr == ""  # no progress bar when stderr is not a terminal
@@ -240,7 +240,7 @@ def test_table_fits_80_columns(rig_result, monkeypatch):
 def test_no_admissible_setting_is_exit_3_and_nothing_written(rig_result, tmp_path,
                                                              monkeypatch):
     failed = dataclasses.replace(rig_result, best=rig_result.baseline)
-    monkeypatch.setattr("ballscrew_opt.control.tuning.tune", lambda problem, **kw: failed)
+    monkeypatch.setattr("ballscrew_opt.studies.tune.tune", lambda problem, **kw: failed)
     out = tmp_path / "t.toml"
     result = runner.invoke(app, ["tune", "--write", str(out)])
     assert result.exit_code == 3
@@ -303,7 +303,7 @@ def test_no_encoder_settles_into_one_percent_of_a_revolution(tmp_path):
     # docs/problem_files.md: without `rig.encoder_counts_per_rev` the band simulate and
     # tune settle into is 1 % of a revolution (the band the default phi is sized for);
     # a band asked for in counts still needs the encoder.
-    from ballscrew_opt.simulation.study import default_tolerance_rad
+    from ballscrew_opt.studies.simulate import default_tolerance_rad
 
     source = tmp_path / "no_encoder.toml"
     source.write_text(TABLE_AXIS.replace("[rig]\nencoder_counts_per_rev = 4000\n", ""),

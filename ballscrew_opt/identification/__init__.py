@@ -5,8 +5,9 @@
 * :mod:`~ballscrew_opt.identification.log` -- move logs in CSV
   (``t_s,position_counts,input_applied``), written by ``bsopt simulate --log``
   and read, checked, by ``bsopt identify``.
-* :mod:`~ballscrew_opt.identification.adaptive` -- K moves back and forth, each
-  planned robustly on the box the earlier moves identified (``bsopt adapt``).
+
+The adaptive loop that uses them (K moves, each re-planned on the box the earlier
+moves identified, ``bsopt adapt``) is a study: :mod:`ballscrew_opt.studies.adapt`.
 
 See docs/adaptive.md.
 """

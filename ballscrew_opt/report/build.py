@@ -36,7 +36,6 @@ import ballscrew_opt
 from ballscrew_opt.errors import InfeasibleError, SolverError, SpecError
 from ballscrew_opt.problem_io import default_problem_path, load_problem
 from ballscrew_opt.report.content import ADAPTIVE_BOX_FIGURE, ADAPTIVE_FIGURE
-from ballscrew_opt.simulation import study
 from ballscrew_opt.simulation.batch import SimulationOptions
 from ballscrew_opt.simulation.metrics import DEFAULT_TOLERANCE_COUNTS, summarise
 from ballscrew_opt.simulation.plant import (
@@ -46,6 +45,7 @@ from ballscrew_opt.simulation.plant import (
     nominal_plants,
     vertex_plants,
 )
+from ballscrew_opt.studies import simulate as study
 
 #: The closed-loop setting docs/simulation.md recommends for the time-optimal plan
 #: (item 7): reaching margin eta (input units), boundary layer phi (rad/s), slope
@@ -107,14 +107,14 @@ class ReportOptions:
         beside ours even when the problem is not the paper's (for the paper's
         problem they are always there).
     tune : bool
-        Run :func:`ballscrew_opt.control.tuning.tune` even when the problem file
+        Run :func:`ballscrew_opt.studies.tune.tune` even when the problem file
         gives a ``[controller]`` (without one it always runs).
     catalogues : tuple of path
         Motor and/or screw catalogue files for the sizing (the shipped ones for
         the rest), as ``bsopt size --catalogue``.
     adapt_moves : int
         K moves of the adaptive section (issue 14: each move re-planned on the box
-        the earlier moves identified, :func:`ballscrew_opt.identification.adaptive.adapt`);
+        the earlier moves identified, :func:`ballscrew_opt.studies.adapt.adapt`);
         0 (default): no adaptive section.
     """
 
@@ -390,7 +390,7 @@ def _round_up(x: float, digits: int = 2) -> float:
 
 def _plan_horizon_s(plan_t_f_s: float) -> float:
     """The horizon `bsopt tune` simulates: max(1.5 s, 3 t_f), 2 significant digits."""
-    from ballscrew_opt.control.tuning import default_horizon_s
+    from ballscrew_opt.studies.tune import default_horizon_s
 
     return default_horizon_s(plan_t_f_s)
 
@@ -636,7 +636,7 @@ def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: i
                      ) -> tuple[dict, dict]:
     """K moves back and forth, each planned on the box the earlier moves identified.
 
-    Runs :func:`ballscrew_opt.identification.adaptive.adapt` (``bsopt adapt``) once
+    Runs :func:`ballscrew_opt.studies.adapt.adapt` (``bsopt adapt``) once
     on the box-centre plant without disturbance followed by the vertex x disturbance
     set of the closed-loop verification, with the setting the report verifies last,
     its horizon and its settling band.
@@ -657,7 +657,7 @@ def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: i
     figure_data : dict
         The same ``figure``, for :func:`ballscrew_opt.report.figures_adaptive.adaptive_figure`.
     """
-    from ballscrew_opt.identification.adaptive import BOX_KEYS, adapt
+    from ballscrew_opt.studies.adapt import BOX_KEYS, adapt
 
     plants = _join_plants(nominal_plants(problem), vertex_set)
     result = adapt(problem, plants, moves, setting, horizon_s=horizon_s,
@@ -836,7 +836,7 @@ def _collect(problem_path: Path | None, sizing_path: Path | None,
 
     tuned = None
     if "tuned" in keys:
-        from ballscrew_opt.control.tuning import tune
+        from ballscrew_opt.studies.tune import tune
 
         tick()
         at = names.index(STEPS[2])

@@ -175,7 +175,7 @@ def _setting_origin(data: dict, entry: dict) -> str:
         found += ("; **no setting settles every plant with the input inside its limits**, "
                   "this is the nearest")
     return (f"The **tuned setting**: {why}, so `bsopt tune` "
-            "(`ballscrew_opt.control.tuning.tune`) searched c, η, φ and the planner margin on "
+            "(`ballscrew_opt.studies.tune.tune`) searched c, η, φ and the planner margin on "
             "the vertex × disturbance plants for the smallest worst-case settling of the "
             f"time-optimal plan with the input inside its limits; it found {found}.")
 
@@ -486,7 +486,7 @@ def _closed_loop(data: dict) -> list[Block]:
             "horizon; a run outside the band at "
             "the end never settles and counts as the worst. RK4 with a zero-order hold at the "
             "controller's sample time, no quantisation. Computed with "
-            "`ballscrew_opt.simulation.study.compare_plans`."
+            "`ballscrew_opt.studies.simulate.compare_plans`."
         ),
         Paragraph(f"{count}. " + " ".join(_setting_origin(data, e) for e in settings)),
     ]
@@ -691,7 +691,7 @@ def _adaptive(data: dict) -> list[Block]:
         _heading(2, _titles(data)["adaptive"]),
         Paragraph(
             f"{moves} moves back and forth (`--adapt-moves {moves}`; `bsopt adapt`, "
-            "`ballscrew_opt.identification.adaptive.adapt`, docs/adaptive.md). Move 1 is "
+            "`ballscrew_opt.studies.adapt.adapt`, docs/adaptive.md). Move 1 is "
             "planned on the problem's box; the encoder log of each move (counts floored, the "
             "input held per sample) gives the set of (β, α) consistent with |d| ≤ D, which "
             "never excludes the true plant while the assumptions hold; move k + 1 is planned "

@@ -1,6 +1,6 @@
 """Figure of `bsopt adapt` (issue 14): the box shrinking move by move, planned times.
 
-Input: :meth:`ballscrew_opt.identification.adaptive.AdaptResult.figure_data`
+Input: :meth:`ballscrew_opt.studies.adapt.AdaptResult.figure_data`
 (plain lists), so the report can draw it from ``report.json`` too. matplotlib
 is imported inside the function; the figure is returned.
 """

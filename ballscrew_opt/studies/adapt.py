@@ -37,8 +37,8 @@ from ballscrew_opt.identification.bounds import (
 from ballscrew_opt.identification.log import identification_bound
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate
 from ballscrew_opt.simulation.plant import PlantSet
-from ballscrew_opt.simulation.study import Setting
 from ballscrew_opt.spec import Move, Problem
+from ballscrew_opt.studies.simulate import Setting
 from ballscrew_opt.trajectory import Trajectory
 
 BOX_KEYS = ("beta_min", "beta_max", "alpha_min", "alpha_max")
@@ -688,8 +688,8 @@ def adapt(
     -------
     AdaptResult
     """
-    from ballscrew_opt.control.tuning import default_horizon_s
     from ballscrew_opt.simulation.metrics import DEFAULT_TOLERANCE_COUNTS, tolerance_from_counts
+    from ballscrew_opt.studies.tune import default_horizon_s
 
     if int(moves) != moves or moves < 1:
         raise SpecError(f"`moves` ({moves!r}) must be a whole number >= 1")

@@ -2,7 +2,7 @@
 
 :func:`tune` searches the four numbers that decide how the improved GSMC follows
 the robust time-optimal plan on the box's vertex x disturbance plants
-(:func:`~ballscrew_opt.simulation.study.plant_set` ``"vertices"``):
+(:func:`~ballscrew_opt.studies.simulate.plant_set` ``"vertices"``):
 
 * c, the slope of the sliding line, 1/s;
 * eta, the reaching margin added to the switching gain, input units;
@@ -45,8 +45,8 @@ from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate_batch
 from ballscrew_opt.simulation.metrics import settling_time_s
 from ballscrew_opt.simulation.plant import PlantSet
-from ballscrew_opt.simulation.study import Setting
 from ballscrew_opt.spec import ControllerSettings, Problem
+from ballscrew_opt.studies.simulate import Setting
 from ballscrew_opt.trajectory import Trajectory
 
 #: Largest number of plants simulated in one batch (settings x plants); bounds the
@@ -351,7 +351,7 @@ def simulate_setting(
     (never settled = every plant).
     """
     from ballscrew_opt.errors import InfeasibleError, SolverError
-    from ballscrew_opt.simulation.study import plan_trajectory
+    from ballscrew_opt.studies.simulate import plan_trajectory
 
     if plan is None:
         try:
@@ -610,7 +610,7 @@ def tune(
         The problem cannot move even without a plan margin.
     """
     from ballscrew_opt.errors import InfeasibleError, SolverError
-    from ballscrew_opt.simulation.study import default_tolerance_rad, plan_trajectory, plant_set
+    from ballscrew_opt.studies.simulate import default_tolerance_rad, plan_trajectory, plant_set
 
     if int(keep) != keep or keep < 1:
         raise SpecError(f"`keep` ({keep!r}) must be a whole number >= 1")

@@ -8,7 +8,7 @@
 * :func:`compare_plans` / :func:`sweep` -- item 7 of issue 4: does the
   time-optimal plan settle sooner than the paper's on every plant?
 
-Run ``python -m ballscrew_opt.simulation.study`` to print the sweep behind
+Run ``python -m ballscrew_opt.studies.simulate`` to print the sweep behind
 docs/simulation.md.
 """
 
