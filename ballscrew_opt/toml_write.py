@@ -106,12 +106,12 @@ def write_new_text(path: str | Path, text: str, force: bool = False,
                    option: str = "--write") -> Path:
     """Write ``text`` to ``path``: refuse an existing file unless ``force``, never half a file.
 
-    The rule is :func:`ballscrew_opt.report.output.write_new_bytes` (the one rule
+    The rule is :func:`ballscrew_opt.files.write_new_bytes` (the one rule
     for every file bsopt writes): the text goes to a temporary file in the same
     folder first; without ``force`` it is then linked into place with
     :func:`os.link`, which fails if the name exists (so a file created meanwhile is
     not replaced either); with ``force`` it replaces the file atomically. Call
-    :func:`ballscrew_opt.report.output.check_new_file` before the work starts to
+    :func:`ballscrew_opt.files.check_new_file` before the work starts to
     fail early on a bad path.
 
     Parameters
@@ -129,6 +129,6 @@ def write_new_text(path: str | Path, text: str, force: bool = False,
         The file exists (without ``force``), is a directory or not a regular file, or
         its folder is missing or not writable; one line naming ``option`` and the path.
     """
-    from ballscrew_opt.report.output import write_new_bytes
+    from ballscrew_opt.files import write_new_bytes
 
     return write_new_bytes(path, text.encode("utf-8"), option, force)

@@ -154,7 +154,7 @@ def adapt(
         raise SpecError("bsopt adapt identifies from encoder counts: the problem needs "
                         "`rig.encoder_counts_per_rev`")
     if plot is not None:
-        from ballscrew_opt.report.output import check_output_file
+        from ballscrew_opt.files import check_output_file
 
         check_output_file(plot, "--plot", force)
     batch = (plant_set(problem, plants, n=n, seed=seed, disturbance=disturbance, beta=beta,
@@ -188,8 +188,8 @@ def adapt(
                    "(the assumptions were violated); "
                    "their prior boxes were kept", err=True)
     if plot is not None:
+        from ballscrew_opt.files import save_figure
         from ballscrew_opt.report.figures_adaptive import adaptive_figure
-        from ballscrew_opt.report.output import save_figure
 
         save_figure(adaptive_figure(result.figure_data(0)), plot, "--plot", force)
     if json_output:

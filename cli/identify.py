@@ -72,7 +72,7 @@ def identify(
         raise SpecError(f"`--input-error` ({input_error!r}) must be a finite number >= 0")
     problem = read_problem(problem_path)
     if write is not None:
-        from ballscrew_opt.report.output import check_new_file
+        from ballscrew_opt.files import check_new_file
 
         check_new_file(write, "--write", force)
     log = read_log(log_path, problem)

@@ -182,7 +182,7 @@ def simulate(
                        f"with --controller {controller} (improved GSMC only)")
     problem = read_problem(problem_path)
     if plot is not None:
-        from ballscrew_opt.report.output import check_output_file
+        from ballscrew_opt.files import check_output_file
 
         check_output_file(plot, "--plot", force)
     if log is not None:  # issue 14: the log of one plant's move, for bsopt identify
@@ -192,7 +192,7 @@ def simulate(
         if problem.rig.encoder_counts_per_rev is None:
             raise SpecError("--log writes encoder counts: the problem needs "
                             "`rig.encoder_counts_per_rev`")
-        from ballscrew_opt.report.output import check_output_file
+        from ballscrew_opt.files import check_output_file
 
         check_output_file(log, "--log", force, suffixes=(".csv",))
     from ballscrew_opt.studies.simulate import HISTORY_PLANTS, simulate_problem
@@ -232,7 +232,7 @@ def simulate(
         from ballscrew_opt.report.figures_simulation import closed_loop_figure
 
         title = f"{controller}" + (f", {trajectory} plan" if reference is not None else "")
-        from ballscrew_opt.report.output import save_figure
+        from ballscrew_opt.files import save_figure
 
         figure = closed_loop_figure(report.result, title,
                                     tolerance_rad=report.summary["tolerance_rad"],

@@ -235,7 +235,7 @@ def _plot(result, path: Path, force: bool = False) -> None:
     from ballscrew_opt.sizing.design import lead_curves
 
     fig = lead_sweep_figure(lead_curves(result), result.spec.move.move_time_s, result.spec.title)
-    from ballscrew_opt.report.output import save_figure
+    from ballscrew_opt.files import save_figure
 
     save_figure(fig, path, "--plot", force, dpi=100)  # no-replace link
 
@@ -257,11 +257,11 @@ def size(
     from ballscrew_opt.errors import InfeasibleError, SpecError
 
     if plot is not None:
-        from ballscrew_opt.report.output import check_output_file
+        from ballscrew_opt.files import check_output_file
 
         check_output_file(plot, "--plot", force)
     if write_problem is not None:
-        from ballscrew_opt.report.output import check_new_file
+        from ballscrew_opt.files import check_new_file
 
         check_new_file(write_problem, "--write-problem", force)  # before any work
     elif rank != 1:

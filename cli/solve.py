@@ -228,7 +228,7 @@ def solve(
 
     problem = read_problem(problem_path)
     if plot is not None:
-        from ballscrew_opt.report.output import check_output_file
+        from ballscrew_opt.files import check_output_file
 
         check_output_file(plot, "--plot", force)
     if export is not None:
@@ -267,15 +267,15 @@ def _check_export(path: Path, force: bool) -> None:
 
     if path.suffix.lower() not in (".csv", ".json"):
         raise SpecError(f"--export {str(path)!r} must end in .csv or .json")
-    from ballscrew_opt.report.output import check_new_file
+    from ballscrew_opt.files import check_new_file
 
     check_new_file(path, "--export", force)
 
 
 def _plot(report, path: Path, force: bool = False) -> None:
     from ballscrew_opt.envelope import Envelope
+    from ballscrew_opt.files import save_figure
     from ballscrew_opt.report.figures_solve import plot_profiles
-    from ballscrew_opt.report.output import save_figure
 
     plans = {}
     closed = report.results.get("closed_form")

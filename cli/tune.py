@@ -148,7 +148,7 @@ def tune(
     problem = read_problem(problem_path)
     source = problem_path if problem_path is not None else default_problem_path()
     if write is not None:
-        from ballscrew_opt.report.output import check_new_file
+        from ballscrew_opt.files import check_new_file
 
         check_new_file(write, "--write", force)  # before any work
     band = tolerance_rad

@@ -23,7 +23,7 @@ import typer
 from typer.testing import CliRunner
 
 from ballscrew_opt.errors import SpecError
-from ballscrew_opt.report.output import (
+from ballscrew_opt.files import (
     check_new_file,
     check_output_file,
     remove_stale_temporaries,

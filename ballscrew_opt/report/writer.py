@@ -29,17 +29,17 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ballscrew_opt.errors import SpecError
-from ballscrew_opt.jsonout import dumps
-from ballscrew_opt.report.build import ReportData, ReportOptions, collect
-from ballscrew_opt.report.content import report_blocks, report_title
-from ballscrew_opt.report.html import render_html
-from ballscrew_opt.report.markdown import render_markdown
-from ballscrew_opt.report.output import (
+from ballscrew_opt.files import (
     NAME_MAX_BYTES,
     _probe_folder,
     deferred_signals,
     pid_alive,
 )
+from ballscrew_opt.jsonout import dumps
+from ballscrew_opt.report.build import ReportData, ReportOptions, collect
+from ballscrew_opt.report.content import report_blocks, report_title
+from ballscrew_opt.report.html import render_html
+from ballscrew_opt.report.markdown import render_markdown
 
 REPORT_FILES = ("report.md", "report.html", "report.json")
 

@@ -1,4 +1,10 @@
-"""Output files: one rule for every file and folder that bsopt writes.
+"""Writing files: one rule for every file and folder that bsopt writes.
+
+Generic file writing, used by every command that writes a file (``solve``,
+``simulate``, ``tune``, ``size``, ``identify``, ``adapt``, :mod:`ballscrew_opt.toml_write`)
+and by the report (:mod:`ballscrew_opt.report.writer` stages a report folder on
+top of it). It imports nothing of bsopt but the errors, so it sits below every
+part that reads or writes a file.
 
 Every output is checked before the work starts (:func:`check_new_file`,
 :func:`check_output_file`, :func:`check_output_folder`) and written at the end
@@ -78,6 +84,22 @@ def deferred_signals():
         mask(signal.SIG_SETMASK, previous)
 
 
+def file_kind(mode: int) -> str:
+    """What a non-regular file is, for messages ("a FIFO", "a directory", ...).
+
+    ``mode`` is an ``st_mode`` of :func:`os.stat`.
+    """
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
 def _quote(path: Path | str) -> str:
     return repr(str(path))
 
@@ -151,9 +173,6 @@ def _check_new_file(shown: Path, option: str, force: bool) -> Path:
         if stat.S_ISDIR(mode):
             raise SpecError(f"{option} {_quote(shown)} is a directory, not a file name")
         if not stat.S_ISREG(mode):
-            # lazy: output.py is on the start-up path
-            from ballscrew_opt.problem_io import file_kind
-
             raise SpecError(f"{option} {_quote(shown)} is {file_kind(mode)}; only a regular "
                             "file is written or replaced")
         if not force:
