@@ -145,3 +145,25 @@ def test_friction_flag_needs_dry_friction():
     assert result.exit_code == 2 and "--friction" in result.stderr
     result = runner.invoke(app, ["adapt", "--moves", "1", "--friction", "both"])
     assert result.exit_code == 2 and "--friction" in result.stderr
+
+
+def test_monte_carlo_plants_in_a_fresh_process():
+    # A subprocess, not CliRunner: the run must start from a fresh interpreter, where the
+    # CLI's start-up is what it is in a shell (pytest has imported numpy long before). The
+    # deferred-numpy stand-in that cli/__init__.py used to install broke `np.random`
+    # there (AttributeError, exit 1; issue 17 item 7).
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from tests.conftest import ROOT
+
+    script = Path(sys.executable).with_name("bsopt")  # the console script, when installed
+    command = ([str(script)] if script.exists() else
+               [sys.executable, "-c", "import sys; from bsopt.app import main; main()"])
+    out = subprocess.run(command + ["adapt", "--plants", "monte-carlo", "--n", "3",
+                                    "--moves", "2"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert "Traceback" not in out.stderr + out.stdout
+    assert out.returncode == 0, out.stderr
+    assert "3 plants" in out.stdout
