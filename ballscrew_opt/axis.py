@@ -26,6 +26,18 @@ and the box follows by interval arithmetic: every quantity is monotone in each
 of its factors, so each bound is the formula at the matching end of every range
 (beta_min = J_min / g_max, beta_max = J_max / g_min, and so on).
 
+On an inclined axis (``incline_deg``; 90 = vertical, positive up) gravity adds a
+known-sign constant load (:func:`gravity_load`): lifting the mass m through the
+screw of efficiency eta takes m g sin(i) l / (2 pi eta) at the shaft, lowering it
+gives back eta m g sin(i) l / (2 pi). One interval holds both directions and the
+whole mass range,
+
+    L in [eta m_min g sin(i) l / (2 pi g_max),  m_max g sin(i) l / (2 pi eta g_min)]
+
+(for i > 0; mirrored for i < 0), so the plant ``beta theta'' + alpha theta' + L =
+u + d`` is a valid model of the up and of the down move. A positive L opposes
+positive motion; a reverse move sees -L.
+
 All formulas accept numpy arrays (broadcast) so that sizing can call them for
 many candidates at once.
 """
@@ -174,6 +186,66 @@ def axis_box(
     }
 
 
+#: Standard gravity, m/s^2.
+GRAVITY_M_S2 = 9.80665
+
+
+def gravity_load(load_mass_min_kg, load_mass_max_kg, lead_m, incline_deg, efficiency=1.0,
+                 gain_min=1.0, gain_max=1.0):
+    """The constant load of gravity on an inclined screw axis, per unit input (vectorised).
+
+    Parameters
+    ----------
+    load_mass_min_kg, load_mass_max_kg : array_like, kg
+        Range of the translating mass.
+    lead_m : array_like, m/rev
+    incline_deg : array_like, degrees
+        Angle of the positive direction above the horizontal (90: vertical, up).
+    efficiency : array_like, default 1
+        Screw efficiency eta in (0, 1]: lifting needs F l / (2 pi eta), lowering
+        gives back eta F l / (2 pi).
+    gain_min, gain_max : array_like, default 1
+        Torque per unit input (N m per input unit).
+
+    Returns
+    -------
+    load_min, load_max : ndarray
+        ``plant.constant_load_min`` / ``_max``, input units (both >= 0 when the
+        axis climbs, both <= 0 when it descends, 0 when horizontal).
+    """
+    sine = np.sin(np.radians(np.asarray(incline_deg, dtype=float)))
+    sine = np.where(np.abs(sine) < 1e-15, 0.0, sine)  # sin(pi) and friends: horizontal
+    per_kg = GRAVITY_M_S2 * np.abs(sine) * np.asarray(lead_m, dtype=float) / (2 * math.pi)
+    eta = np.asarray(efficiency, dtype=float)
+    low = eta * np.asarray(load_mass_min_kg, dtype=float) * per_kg / np.asarray(gain_max)
+    high = np.asarray(load_mass_max_kg, dtype=float) * per_kg / (eta * np.asarray(gain_min))
+    sign = np.sign(sine)
+    return np.where(sign >= 0, low, -high) * (sign != 0), np.where(sign >= 0, high, -low) * (
+        sign != 0)
+
+
+def feedforward_load(problem: Problem, direction: float) -> float:
+    """The nominal constant load of a move, per unit input, for the feedforward.
+
+    For an [axis] file: gravity at the nominal mass and gain through the screw
+    in the move's own direction -- m g sin(i) l / (2 pi eta) when the move lifts
+    the load, eta m g sin(i) l / (2 pi) when it lowers it (:func:`gravity_load`
+    at one mass). For a [plant] file, the centre of [constant_load_min,
+    constant_load_max].
+    """
+    axis, p = problem.axis, problem.plant
+    if axis is None or axis.incline_deg == 0:
+        return p.constant_load_nominal
+    g_min, g_max = axis.gain_range
+    mass = 0.5 * (axis.load_mass_min_kg + axis.load_mass_max_kg)
+    gain = 0.5 * (g_min + g_max)
+    low, high = gravity_load(mass, mass, axis.lead_m, axis.incline_deg, axis.screw_efficiency,
+                             gain, gain)
+    # Moving forward takes the larger L of the interval (lifting on a rising axis, lowering
+    # -- the smaller pull -- on a falling one), moving back the smaller.
+    return float(high if direction > 0 else low)
+
+
 # --- interval arithmetic -> plant box -------------------------------------------
 @dataclass(frozen=True)
 class Interval:
@@ -317,7 +389,13 @@ def axis_parts(axis: AxisData) -> dict[str, float]:
         disturbance_torque_nm=axis.disturbance_torque_nm,
     )
     parts = {k: float(v) for k, v in box.items()}
+    load_min, load_max = gravity_load(axis.load_mass_min_kg, axis.load_mass_max_kg, axis.lead_m,
+                                      axis.incline_deg, axis.screw_efficiency, gain_min, gain_max)
     parts.update(
+        constant_load_min=float(load_min) + 0.0,  # + 0.0: no -0.0 in the file
+        constant_load_max=float(load_max) + 0.0,
+        incline_deg=axis.incline_deg,
+        screw_efficiency=axis.screw_efficiency,
         rotor_inertia_kgm2=axis.rotor_inertia_kgm2,
         coupling_inertia_kgm2=axis.coupling_inertia_kgm2,
         inertia_tolerance=axis.inertia_tolerance,
@@ -343,7 +421,8 @@ def plant_from_axis(axis: AxisData) -> PlantBox:
     p = axis_parts(axis)
     try:
         return PlantBox(p["beta_min"], p["beta_max"], p["alpha_min"], p["alpha_max"],
-                        p["disturbance_max"])
+                        p["disturbance_max"], constant_load_min=p["constant_load_min"],
+                        constant_load_max=p["constant_load_max"])
     except SpecError as exc:
         raise SpecError(f"the box derived from [axis] is not valid: {exc}") from None
 
@@ -373,6 +452,10 @@ def describe_box(problem: Problem) -> dict[str, Any]:
         beta_min=p.beta_min, beta_max=p.beta_max, alpha_min=p.alpha_min,
         alpha_max=p.alpha_max, disturbance_max=p.disturbance_max,
     )
+    if p.has_coulomb:
+        out.update(coulomb_min=p.coulomb_min, coulomb_max=p.coulomb_max)
+    if p.has_constant_load:
+        out.update(constant_load_min=p.constant_load_min, constant_load_max=p.constant_load_max)
     if problem.axis is not None:
         out["parts"] = axis_parts(problem.axis)
     return out

@@ -14,7 +14,12 @@ shrinks [u_min, u_max] to [u_min + eta, u_max - eta]; a reverse move (r < 0)
 is solved as the mirrored forward move (limits swapped and negated); a velocity
 limit adds the candidate t_vmin = 2 |r| / v_max, since the triangular profile
 peaks at 2 |r| / t_f. Dry friction f_c in [c_min, c_max] opposes the motion: it
-takes c_max from the drive room and adds c_min to the brake room. A
+takes c_max from the drive room and adds c_min to the brake room. A known
+constant load L in [L_min, L_max] (gravity; positive against the move) is
+treated the same way, exactly: it takes L_max from the drive room and adds L_min
+to the brake room (on a reverse move the mirrored load, [-L_max, -L_min]), so
+eqs (24)-(25) keep their form with u_max - D replaced by the drive room
+u_max - eta - D - c_max - L_max (:attr:`Envelope.drive_room`). A
 torque-speed curve adds the conditions at the profile's peak speed (the
 triangle's envelope is linear in v on each half, the curve concave), solved by
 bisection (binding ``"torque_speed"``).
@@ -27,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ballscrew_opt.envelope import Envelope
+from ballscrew_opt.envelope import Envelope, forward_edge_terms
 from ballscrew_opt.errors import InfeasibleError, SpecError
 from ballscrew_opt.planning.result import STATUS_INFEASIBLE, STATUS_OPTIMAL
 from ballscrew_opt.spec import PlantBox, Problem
@@ -214,22 +219,24 @@ def _curve_time(forward: Envelope, r: float, t_start: float) -> float:
     convex, so the triangle fits when it fits at v = 0 (eqs 24, 25) and at its
     peak v_p = 2 r / t_f <= the curve's last speed:
 
-        beta_max a + alpha_max v_p + D + c_max <= U_h(v_p),
-        beta_max a - alpha_min v_p + D - c_min <= -U_l(v_p),     a = 4 r / t_f^2.
+        beta_max a + alpha_max v_p + D + c_max + L_max <= U_h(v_p),
+        beta_max a - alpha_min v_p + D - c_min - L_min <= -U_l(v_p),     a = 4 r / t_f^2
+
+    (the lines of :attr:`Envelope.edges`).
 
     Both margins grow with t_f (v_p and a fall, U_h(v_p) and -U_l(v_p) rise), so
     the shortest t_f is found by bisection (to 1e-15 relative).
     """
-    p, curve = forward.plant, forward.curve
-    beta, d = p.beta_max, p.disturbance_max
+    curve, e = forward.curve, forward.edges
 
     def fits(t: float) -> bool:
         v_p, a = 2.0 * r / t, 4.0 * r / (t * t)
         if v_p > curve.end_speed_rad_s:
             return False
         limit = curve.value(v_p)
-        drive = min(forward.u_high, limit) - beta * a - p.alpha_max * v_p - d - p.coulomb_max
-        brake = min(-forward.u_low, limit) - beta * a + p.alpha_min * v_p - d + p.coulomb_min
+        drive = (min(forward.u_high, limit) - e.beta * a - e.alpha_accelerate * v_p
+                 - e.resist_accelerate)
+        brake = min(-forward.u_low, limit) - e.beta * a + e.alpha_brake * v_p + e.resist_brake
         return drive >= 0.0 and brake >= 0.0
 
     lo = max(t_start, 2.0 * r / curve.end_speed_rad_s)
@@ -272,6 +279,10 @@ def required_input(
 ) -> RequiredInput:
     """Invert eqs (22)-(23): the input limits a required arrival time needs.
 
+    With the box's dry friction and constant load (the resistances of
+    :func:`ballscrew_opt.envelope.forward_edge_terms`, mirrored for a reverse
+    move); flat limits only (a torque-speed curve is not inverted here).
+
     Parameters
     ----------
     distance_rad : float
@@ -301,9 +312,10 @@ def required_input(
             f"arrival in {t:g} s needs a peak velocity of {2 * r / t:g} rad/s, above "
             f"limits.velocity_max_rad_s = {velocity_max_rad_s:g}"
         )
-    margin = plant.disturbance_max + feedback_margin
+    edges = forward_edge_terms(plant if distance_rad > 0 else plant.mirrored())
     drive_room, brake_room = triangular_required_rooms(r, plant.beta_max, plant.alpha_max, t)
-    drive, brake = margin + float(drive_room), margin + float(brake_room)
+    drive = feedback_margin + edges.resist_accelerate + float(drive_room)
+    brake = feedback_margin - edges.resist_brake + float(brake_room)
     if distance_rad > 0:
         u_max, u_min = drive, -brake
     else:

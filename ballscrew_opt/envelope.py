@@ -23,7 +23,10 @@ torque-speed curve |u| <= L(|v|) (``input.torque_speed``) the envelope becomes
     U_h(v) = min(u_high, L(|v|) - eta),   U_l(v) = max(u_low, eta - L(|v|)),
 
 admissible when U_l(v) <= tau_l and tau_h <= U_h(v), and no speed beyond the
-curve's last point. At v = 0 the friction's sign is that of the move
+curve's last point. A known-sign constant load L in [L_min, L_max]
+(``plant.constant_load_*``, gravity on an inclined axis) adds L_max to tau_h and
+L_min to tau_l; a reverse move sees [-L_max, -L_min] (:meth:`PlantBox.mirrored`).
+At v = 0 the friction's sign is that of the move
 (``direction``: the limit from inside a move, which is how the planners judge
 a plan's first and last instant) or, at rest (``direction = 0``), any value in
 [-c_max, c_max] (breakaway: the static friction opposes whichever way the
@@ -32,8 +35,14 @@ v, so every condition is a set of linear inequalities in (a, v), one per piece
 of the curve (:meth:`Envelope.edge_lines`), and the edges ridden by the exact
 planner are linear in v on each piece (:meth:`Envelope.edge_pieces`).
 
-The closed form, the planners, the convex certificate, the simulator's input
-check and the sizing code all call this module; none of them re-derives it.
+The terms are written once, in :func:`tau_high` and :func:`tau_low`, over a box
+whose fields are floats (:class:`PlantBox`) or arrays (:class:`PlantArrays`,
+many boxes or plants at once). Everything else here is read off them at the
+breakpoints a = 0, v = 0 (:func:`forward_edge_terms`): the rooms, the bang-bang
+edges, the edge pieces under a curve, the LP rows. The closed form, the
+planners, the convex certificate, the controller's input limits, the
+simulator's input check and the sizing code all call this module; none of them
+re-derives it.
 """
 
 from __future__ import annotations
@@ -149,6 +158,111 @@ class EdgePiece(NamedTuple):
         return self.rate_start_rad_s2 + self.slope_per_s * (self.v_end_rad_s - self.v_start_rad_s)
 
 
+# --- the one formula ---------------------------------------------------------
+def friction_terms(box, v, direction=0.0):
+    """Largest and smallest dry-friction term f_c sgn(v) over the box, input units.
+
+    v > 0: (c_max, c_min); v < 0: (-c_min, -c_max); v = 0: as for the sign of
+    ``direction`` when it is non-zero (the limit from inside a move), else at rest
+    (c_max, -c_max) (breakaway either way). Operators only, so ``box`` fields, v
+    and direction may be floats or arrays (broadcast).
+    """
+    still = v == 0
+    pos = (v > 0) | (still & (direction > 0))
+    neg = (v < 0) | (still & (direction < 0))
+    rest = still & (direction == 0)
+    c_min, c_max = box.coulomb_min, box.coulomb_max
+    return pos * c_max - neg * c_min + rest * c_max, pos * c_min - neg * c_max - rest * c_max
+
+
+def tau_high(box, a, v, direction=0.0):
+    """Largest input any plant in the box may need at (a, v), input units (eq 12a).
+
+    ``beta_hat a + dbeta |a| + alpha_hat v + dalpha |v| + D + f_hi + L_max``: the
+    one place the plant's terms are written (with :func:`tau_low`).
+
+    Parameters
+    ----------
+    box : PlantBox or PlantArrays
+        Fields floats or arrays of shape (n,).
+    a : float or array_like, rad/s^2
+    v : float or array_like, rad/s (broadcast against ``a`` and the box)
+    direction : float, default 0
+        Sign of the move, used for the dry friction where v = 0
+        (:func:`friction_terms`); 0 = at rest.
+    """
+    f_hi, _ = friction_terms(box, v, direction)
+    return (box.beta_nominal * a + box.beta_halfwidth * abs(a)
+            + box.alpha_nominal * v + box.alpha_halfwidth * abs(v)
+            + box.disturbance_max + f_hi + box.constant_load_max)
+
+
+def tau_low(box, a, v, direction=0.0):
+    """Smallest input any plant in the box may need at (a, v), input units (eq 12b).
+
+    ``beta_hat a - dbeta |a| + alpha_hat v - dalpha |v| - D + f_lo + L_min``.
+    Arguments as :func:`tau_high`.
+    """
+    _, f_lo = friction_terms(box, v, direction)
+    return (box.beta_nominal * a - box.beta_halfwidth * abs(a)
+            + box.alpha_nominal * v - box.alpha_halfwidth * abs(v)
+            - box.disturbance_max + f_lo + box.constant_load_min)
+
+
+def nominal_input(box, a, v, direction=0.0, constant_load=None):
+    """The nominal plant's input at (a, v): what a drive's feedforward would send.
+
+    The centre of the envelope without the disturbance, ``(tau_h + tau_l) / 2``:
+    beta_hat a + alpha_hat v + c_hat sgn(v) + L_hat (the dry friction's sign as in
+    :func:`friction_terms`; 0 at rest). ``constant_load`` replaces L_hat when the
+    caller knows the load better than the box's centre (a lifting or lowering
+    move of an [axis] file, :func:`ballscrew_opt.axis.feedforward_load`).
+    Arguments as :func:`tau_high`; input units.
+    """
+    f_hi, f_lo = friction_terms(box, v, direction)
+    load = box.constant_load_nominal if constant_load is None else constant_load
+    return box.beta_nominal * a + box.alpha_nominal * v + 0.5 * (f_hi + f_lo) + load
+
+
+class EdgeTerms(NamedTuple):
+    """The envelope of a forward move (a, v >= 0 or a <= 0 <= v) as straight lines.
+
+    Read off :func:`tau_high` / :func:`tau_low` (:func:`forward_edge_terms`):
+    accelerating (a >= 0), tau_h = beta a + alpha_accelerate v + resist_accelerate;
+    braking (a <= 0), tau_l = beta a + alpha_brake v + resist_brake. Fields are
+    floats or arrays like the box's.
+
+    Parameters
+    ----------
+    beta : input units * s^2/rad
+        beta_max (the largest inertia binds on both edges).
+    alpha_accelerate, alpha_brake : input units * s/rad
+        alpha_max and alpha_min of the box.
+    resist_accelerate : input units
+        tau_h at rest, starting forward: D + c_max + L_max.
+    resist_brake : input units
+        tau_l at rest, stopping forward: -D + c_min + L_min.
+    """
+
+    beta: object
+    alpha_accelerate: object
+    alpha_brake: object
+    resist_accelerate: object
+    resist_brake: object
+
+
+def forward_edge_terms(box) -> EdgeTerms:
+    """The straight lines of a forward move's envelope, from the one formula.
+
+    tau_h and tau_l are linear in (a, v) on each quadrant of a forward move; their
+    values at the breakpoint a = 0, v = 0 (with the move's direction, so that the
+    dry friction opposes it) are the offsets, and their slopes are the box's
+    extreme inertia and drag. ``box`` is a PlantBox or PlantArrays.
+    """
+    return EdgeTerms(box.beta_max, box.alpha_max, box.alpha_min,
+                     tau_high(box, 0.0, 0.0, 1.0), tau_low(box, 0.0, 0.0, 1.0))
+
+
 @dataclass(frozen=True)
 class Envelope:
     """Input envelope of a plant box against planning limits [u_low, u_high].
@@ -189,13 +303,15 @@ class Envelope:
     @classmethod
     def single_plant(
         cls, beta: float, alpha: float, disturbance_max: float, u_low: float, u_high: float,
-        coulomb: float = 0.0, curve: SpeedCurve | None = None,
+        coulomb: float = 0.0, curve: SpeedCurve | None = None, constant_load: float = 0.0,
     ) -> Envelope:
         """Envelope of one known plant (a degenerate box) with |d| <= disturbance_max.
 
-        ``coulomb`` is its dry friction (input units), ``curve`` its torque-speed limit.
+        ``coulomb`` is its dry friction, ``constant_load`` its known load (input
+        units), ``curve`` its torque-speed limit.
         """
-        plant = PlantBox(beta, beta, alpha, alpha, disturbance_max, coulomb, coulomb)
+        plant = PlantBox(beta, beta, alpha, alpha, disturbance_max, coulomb, coulomb,
+                         constant_load, constant_load)
         return cls(plant, u_low, u_high, curve)
 
     @property
@@ -204,61 +320,31 @@ class Envelope:
 
     # --- the envelope itself -------------------------------------------------
     def friction_terms(self, v, direction: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Largest and smallest dry-friction term f_c sgn(v) over the box, input units.
-
-        v > 0: (c_max, c_min); v < 0: (-c_min, -c_max); v = 0: as for the sign of
-        ``direction`` when it is non-zero (the limit from inside a move), else at
-        rest (c_max, -c_max) (breakaway either way).
-        """
-        p = self.plant
-        v = np.asarray(v, dtype=float)
-        sign = np.sign(v)
-        if direction:
-            sign = np.where(v == 0, 1.0 if direction > 0 else -1.0, sign)
-        hi = np.where(sign > 0, p.coulomb_max, np.where(sign < 0, -p.coulomb_min, p.coulomb_max))
-        lo = np.where(sign > 0, p.coulomb_min, np.where(sign < 0, -p.coulomb_max, -p.coulomb_max))
-        return hi, lo
+        """Largest and smallest dry-friction term over the box (:func:`friction_terms`)."""
+        return friction_terms(self.plant, np.asarray(v, dtype=float), direction)
 
     def tau_high(self, a, v, direction: float = 0.0) -> np.ndarray:
-        """Largest input any plant in the box may need, input units (eq 12a).
+        """Largest input any plant in the box may need, input units (:func:`tau_high`).
 
         Parameters
         ----------
         a : array_like, rad/s^2
         v : array_like, rad/s (broadcast against ``a``)
         direction : float, default 0
-            Sign of the move, used for the dry friction where v = 0 (see
-            :meth:`friction_terms`); 0 = at rest.
+            Sign of the move, used for the dry friction where v = 0; 0 = at rest.
         """
-        p = self.plant
-        a = np.asarray(a, dtype=float)
-        v = np.asarray(v, dtype=float)
-        out = (
-            p.beta_nominal * a
-            + p.beta_halfwidth * np.abs(a)
-            + p.alpha_nominal * v
-            + p.alpha_halfwidth * np.abs(v)
-            + p.disturbance_max
-        )
-        if p.coulomb_max:
-            out = out + self.friction_terms(v, direction)[0]
-        return out
+        return tau_high(self.plant, np.asarray(a, dtype=float), np.asarray(v, dtype=float),
+                        direction)
 
     def tau_low(self, a, v, direction: float = 0.0) -> np.ndarray:
-        """Smallest input any plant in the box may need, input units (eq 12b)."""
-        p = self.plant
-        a = np.asarray(a, dtype=float)
-        v = np.asarray(v, dtype=float)
-        out = (
-            p.beta_nominal * a
-            - p.beta_halfwidth * np.abs(a)
-            + p.alpha_nominal * v
-            - p.alpha_halfwidth * np.abs(v)
-            - p.disturbance_max
-        )
-        if p.coulomb_max:
-            out = out + self.friction_terms(v, direction)[1]
-        return out
+        """Smallest input any plant in the box may need, input units (:func:`tau_low`)."""
+        return tau_low(self.plant, np.asarray(a, dtype=float), np.asarray(v, dtype=float),
+                       direction)
+
+    @property
+    def edges(self) -> EdgeTerms:
+        """The forward move's envelope lines (:func:`forward_edge_terms`) of this box."""
+        return forward_edge_terms(self.plant)
 
     def upper_limit(self, v) -> np.ndarray | float:
         """U_h(v) = min(u_high, L(|v|) - eta): the largest input the plan may use at v."""
@@ -289,13 +375,8 @@ class Envelope:
         """
         p = self.plant
         v = np.asarray(v, dtype=float)
-        drag_high = p.alpha_nominal * v + p.alpha_halfwidth * np.abs(v)  # max over alpha
-        drag_low = p.alpha_nominal * v - p.alpha_halfwidth * np.abs(v)  # min over alpha
-        if p.coulomb_max:
-            f_hi, f_lo = self.friction_terms(v, direction)
-            drag_high, drag_low = drag_high + f_hi, drag_low + f_lo
-        room_up = self.upper_limit(v) - p.disturbance_max - drag_high  # beta a <= room_up
-        room_down = self.lower_limit(v) + p.disturbance_max - drag_low  # beta a >= room_down
+        room_up = self.upper_limit(v) - tau_high(p, 0.0, v, direction)  # beta a <= room_up
+        room_down = self.lower_limit(v) - tau_low(p, 0.0, v, direction)  # beta a >= room_down
         with np.errstate(invalid="ignore"):
             a_high = np.where(room_up >= 0, room_up / p.beta_max, room_up / p.beta_min)
             a_low = np.where(room_down <= 0, room_down / p.beta_max, room_down / p.beta_min)
@@ -307,9 +388,11 @@ class Envelope:
 
         The box is symmetric in d, the friction opposes the motion and the curve
         limits |u| against |v|, so theta -> -theta maps [u_low, u_high] to
-        [-u_high, -u_low] and leaves the plant and the curve unchanged.
+        [-u_high, -u_low], leaves beta, alpha, D, the friction and the curve
+        unchanged and turns the constant load [L_min, L_max] into [-L_max, -L_min]
+        (:meth:`PlantBox.mirrored`).
         """
-        return Envelope(self.plant, -self.u_high, -self.u_low, self.curve)
+        return Envelope(self.plant.mirrored(), -self.u_high, -self.u_low, self.curve)
 
     def for_direction(self, direction: float) -> Envelope:
         """This envelope for a forward move (direction > 0), else :meth:`mirrored`."""
@@ -317,25 +400,23 @@ class Envelope:
 
     @property
     def drive_room(self) -> float:
-        """U_h(0) - D - c_max: input left at rest to start forward against the worst case."""
+        """U_h(0) - tau_h at rest (D + c_max + L_max): input left to start forward."""
         high = self.u_high if self.curve is None else min(self.u_high, self.curve.limits[0])
-        room = high - self.plant.disturbance_max
-        return room - self.plant.coulomb_max if self.plant.coulomb_max else room
+        return high - self.edges.resist_accelerate
 
     @property
     def brake_room(self) -> float:
-        """-U_l(0) - D + c_min: input left to stop a forward move (friction helps)."""
+        """tau_l at rest (-D + c_min + L_min) - U_l(0): input left to stop a forward move."""
         low = self.u_low if self.curve is None else max(self.u_low, -self.curve.limits[0])
-        room = -low - self.plant.disturbance_max
-        return room + self.plant.coulomb_min if self.plant.coulomb_min else room
+        return self.edges.resist_brake - low
 
     def bang_bang_phases(self) -> tuple[LinearAcceleration, LinearAcceleration]:
         """The envelope's edge along a forward move (v >= 0), as a(v) = a0 - k v.
 
-        Accelerating, tau_h = beta_max a + alpha_max v + D + c_max reaches u_high;
-        braking, tau_l = beta_max a + alpha_min v - D + c_min reaches u_low (the
-        paper's eqs 13, with the dry friction). Without a curve only; with one,
-        see :meth:`edge_pieces`.
+        Accelerating, tau_h = beta_max a + alpha_max v + D + c_max + L_max reaches
+        u_high; braking, tau_l = beta_max a + alpha_min v - D + c_min + L_min reaches
+        u_low (the paper's eqs 13, with the dry friction and the load). Without a
+        curve only; with one, see :meth:`edge_pieces`.
 
         Returns
         -------
@@ -344,16 +425,9 @@ class Envelope:
         if self.curve is not None:
             raise ValueError("bang_bang_phases: the envelope has a torque-speed curve; "
                              "use edge_pieces()")
-        p = self.plant
-        beta, d = float(p.beta_max), float(p.disturbance_max)
-        # The formulas of edge_coefficients, on floats (the same IEEE operations,
-        # so the same bits): numpy's per-call overhead was most of a scalar solve.
-        high, low = float(self.u_high) - d, float(self.u_low) + d
-        if p.coulomb_max:
-            high, low = high - float(p.coulomb_max), low - float(p.coulomb_min)
-        return LinearAcceleration(high / beta, float(p.alpha_max) / beta), (
-            LinearAcceleration(low / beta, float(p.alpha_min) / beta)
-        )
+        a0_acc, k_acc, a0_brk, k_brk = _edge_lines_of(self.edges, self.u_low, self.u_high)
+        return LinearAcceleration(float(a0_acc), float(k_acc)), LinearAcceleration(
+            float(a0_brk), float(k_brk))
 
     def _limit_pieces(self, flat: float) -> list[tuple[float, float, float, float]]:
         """min(flat, curve(v)) on a forward move as linear pieces (v0, v1, value_at_v0, slope)."""
@@ -395,13 +469,12 @@ class Envelope:
         -------
         accelerate, brake : tuple of EdgePiece
         """
-        p = self.plant
-        beta = float(p.beta_max)
-        d = float(p.disturbance_max)
+        e = self.edges
+        beta = float(e.beta)
         out = []
         for flat, offset, alpha in (
-            (float(self.u_high), -d - float(p.coulomb_max), -float(p.alpha_max)),
-            (-float(self.u_low), -d + float(p.coulomb_min), float(p.alpha_min)),
+            (float(self.u_high), -float(e.resist_accelerate), -float(e.alpha_accelerate)),
+            (-float(self.u_low), float(e.resist_brake), float(e.alpha_brake)),
         ):
             pieces = []
             for v0, v1, value, slope in self._limit_pieces(flat):
@@ -424,7 +497,7 @@ class Envelope:
         min(v_max, the curve's last speed, the terminal speeds of both edges):
         above the accelerating edge's terminal speed no plant can speed up, above
         the braking edge's no plant can be slowed down. Without a curve this is
-        min(v_max, (u_high - D - c_max)/alpha_max).
+        min(v_max, (u_high - D - c_max - L_max)/alpha_max).
         """
         if self.curve is None:
             room, alpha = self.drive_room, self.plant.alpha_max
@@ -438,22 +511,21 @@ class Envelope:
         For every vertex (beta, alpha) of the box and every row j,
         ``beta a + (alpha - slope_j) v <= bound_j`` (upper rows) and
         ``beta a + (alpha - slope_j) v >= bound_j`` (lower rows), on 0 <= v <= the
-        curve's last speed. Without a curve and friction: one row each,
-        (u_high - D, 0) and (u_low + D, 0), the bounds of :meth:`vertex_rows`.
+        curve's last speed. Without a curve: one row each, (u_high - D - c_max -
+        L_max, 0) and (u_low + D - c_min - L_min, 0), the bounds of :meth:`vertex_rows`.
 
         Returns
         -------
         upper, lower : ndarray, shape (m, 2)
             Columns (bound, slope): bound in input units, slope in input units * s/rad.
         """
-        p = self.plant
-        d = p.disturbance_max
-        upper = [(self.u_high - d - p.coulomb_max if p.coulomb_max else self.u_high - d, 0.0)]
-        lower = [(self.u_low + d - p.coulomb_min if p.coulomb_min else self.u_low + d, 0.0)]
+        e = self.edges
+        upper = [(self.u_high - e.resist_accelerate, 0.0)]
+        lower = [(self.u_low - e.resist_brake, 0.0)]
         if self.curve is not None:
             for intercept, slope in self.curve.lines():
-                upper.append((intercept - d - p.coulomb_max, slope))
-                lower.append((-intercept + d - p.coulomb_min, -slope))
+                upper.append((intercept - e.resist_accelerate, slope))
+                lower.append((-intercept - e.resist_brake, -slope))
         return np.array(upper), np.array(lower)
 
     def vertex_rows(self) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -485,31 +557,39 @@ class Envelope:
         wrote.
         """
         p = self.plant
-        d = p.disturbance_max
-        c = p.coulomb_max
-        bound = (f"plant.disturbance_max + plant.coulomb_max = {d + c:g}" if c
-                 else f"the disturbance bound plant.disturbance_max = {d:g}")
-        below = (f"-(plant.disturbance_max + plant.coulomb_max) = {-d - c:g}" if c
-                 else f"-plant.disturbance_max = {-d:g}")
+        d, c, load_up, load_down = (p.disturbance_max, p.coulomb_max, p.constant_load_max,
+                                    p.constant_load_min)
+        names = "plant.disturbance_max + plant.coulomb_max" if c else "plant.disturbance_max"
         what = "the disturbance and the dry friction" if c else "the disturbance"
+        if load_up or load_down:
+            what = what.replace(" and ", ", ") + " and the constant load"
+            bound = f"{names} + plant.constant_load_max = {d + c + load_up:g}"
+            below = f"-({names}) + plant.constant_load_min = {-d - c + load_down:g}"
+        elif c:
+            bound = f"{names} = {d + c:g}"
+            below = f"-({names}) = {-d - c:g}"
+        else:
+            bound = f"the disturbance bound plant.disturbance_max = {d:g}"
+            below = f"-plant.disturbance_max = {-d:g}"
         if self.curve is not None:
             rest = self.curve.limits[0]
             # The first pieces' rates at rest, in edge_pieces' own arithmetic (so
             # that a move declared possible has pieces), for both directions.
-            offset = -float(d) - float(c)
-            if rest - d - c <= 0 or not all(
-                    (min(float(flat), rest) + offset) / float(p.beta_max) > 0.0
-                    for flat in (self.u_high, -self.u_low)):
-                return (
-                    f"input.torque_speed at speed 0 minus feedback_margin = {rest:g} must "
-                    f"exceed {bound}: the torque-speed curve leaves no torque to start the move"
-                )
-        if self.u_high - d - c <= 0:
+            for env, limit in ((self, bound), (self.mirrored(), below)):
+                e = env.edges
+                if not (min(float(env.u_high), rest) - float(e.resist_accelerate)) / float(
+                        e.beta) > 0.0:
+                    return (
+                        f"input.torque_speed at speed 0 minus feedback_margin = {rest:g} must "
+                        f"exceed {limit.lstrip('-')}: the torque-speed curve leaves no torque "
+                        "to start the move"
+                    )
+        if not self.drive_room > 0:
             return (
                 f"u_max - feedback_margin = {self.u_high:g} must exceed {bound}: "
                 f"the axis cannot overcome {what}"
             )
-        if self.u_low + d + c >= 0:
+        if not self.mirrored().drive_room > 0:
             return (
                 f"u_min + feedback_margin = {self.u_low:g} must be below {below}: "
                 f"the axis cannot overcome {what}"
@@ -519,43 +599,43 @@ class Envelope:
         return None
 
 
-def edge_coefficients(beta_max, alpha_accelerate, alpha_brake, disturbance_max, u_low, u_high,
-                      coulomb_accelerate=0.0, coulomb_brake=0.0):
+def _edge_lines_of(edges: EdgeTerms, u_low, u_high):
+    """a0_acc, k_acc, a0_brk, k_brk of a forward move's straight edges (no curve)."""
+    beta = edges.beta
+    return ((u_high - edges.resist_accelerate) / beta, edges.alpha_accelerate / beta,
+            (u_low - edges.resist_brake) / beta, edges.alpha_brake / beta)
+
+
+def edge_coefficients(box, u_low, u_high):
     """Vectorised edges of a forward move, for many boxes or plants at once (no curve).
 
     The accelerating edge is ``a = a0_acc - k_acc v`` with a0_acc = (u_high - D -
-    c_acc)/beta_max and k_acc = alpha_accelerate/beta_max; the braking edge is
-    ``a = a0_brk - k_brk v`` with a0_brk = (u_low + D - c_brk)/beta_max and k_brk =
-    alpha_brake/beta_max. For a box, alpha_accelerate = alpha_max, alpha_brake =
-    alpha_min, c_acc = coulomb_max and c_brk = coulomb_min (the friction opposes
-    the motion: it slows the start and helps the stop); for one plant both are
-    its own. :meth:`Envelope.bang_bang_phases` uses the same formulas. With a
-    torque-speed curve use :func:`edge_piece_arrays`.
+    c_max - L_max)/beta_max and k_acc = alpha_max/beta_max; the braking edge is
+    ``a = a0_brk - k_brk v`` with a0_brk = (u_low + D - c_min - L_min)/beta_max and
+    k_brk = alpha_min/beta_max (:func:`forward_edge_terms`: the friction opposes the
+    motion, slowing the start and helping the stop; for a known plant min = max).
+    :meth:`Envelope.bang_bang_phases` is the same for one box. With a torque-speed
+    curve use :func:`edge_piece_arrays`.
 
     Parameters
     ----------
-    beta_max : array_like, input units * s^2/rad
-    alpha_accelerate, alpha_brake : array_like, input units * s/rad
-    disturbance_max, u_low, u_high : array_like, input units
-    coulomb_accelerate, coulomb_brake : array_like, default 0, input units
+    box : PlantBox or PlantArrays
+        Fields floats or arrays of shape (n,); for a reverse move, ``box.mirrored()``
+        with the limits mirrored too.
+    u_low, u_high : array_like, input units
+        The limits the plan may use (margin applied).
 
     Returns
     -------
     a0_acc, k_acc, a0_brk, k_brk : ndarray
         rad/s^2, 1/s, rad/s^2, 1/s (broadcast shape).
     """
-    beta = np.asarray(beta_max, dtype=float)
-    high = np.asarray(u_high) - disturbance_max
-    low = np.asarray(u_low) + disturbance_max
-    if np.any(np.asarray(coulomb_accelerate) != 0) or np.any(np.asarray(coulomb_brake) != 0):
-        high, low = high - coulomb_accelerate, low - coulomb_brake
-    return high / beta, np.asarray(alpha_accelerate) / beta, low / beta, (
-        np.asarray(alpha_brake) / beta)
+    out = _edge_lines_of(forward_edge_terms(box), np.asarray(u_low, dtype=float),
+                         np.asarray(u_high, dtype=float))
+    return tuple(np.asarray(x, dtype=float) for x in out)
 
 
-def edge_piece_arrays(beta_max, alpha_accelerate, alpha_brake, disturbance_max, u_low, u_high,
-                      curve_speeds_rad_s, curve_limits, coulomb_accelerate=0.0,
-                      coulomb_brake=0.0):
+def edge_piece_arrays(box, u_low, u_high, curve_speeds_rad_s, curve_limits):
     """Vectorised edges of a forward move under a torque-speed curve, as linear pieces.
 
     The array form of :meth:`Envelope.edge_pieces` for n boxes (or plants) with
@@ -567,14 +647,14 @@ def edge_piece_arrays(beta_max, alpha_accelerate, alpha_brake, disturbance_max, 
 
     Parameters
     ----------
-    beta_max, alpha_accelerate, alpha_brake, disturbance_max, u_low, u_high :
-        array_like, shape (n,) or scalars, as :func:`edge_coefficients`
-        (u_low, u_high with the margin applied).
+    box : PlantBox or PlantArrays
+        Fields floats or arrays of shape (n,) (:func:`edge_coefficients`).
+    u_low, u_high : array_like, shape (n,) or scalars
+        Input units, the margin applied.
     curve_speeds_rad_s : array_like, shape (n, P) or (P,)
         Speeds, increasing, the first 0, rad/s.
     curve_limits : array_like, shape (n, P) or (P,)
         L(s) - eta at those speeds, input units (non-increasing, concave).
-    coulomb_accelerate, coulomb_brake : array_like, default 0
 
     Returns
     -------
@@ -585,22 +665,22 @@ def edge_piece_arrays(beta_max, alpha_accelerate, alpha_brake, disturbance_max, 
         (``rate_start`` there is <= 0); ``v_end`` of the piece where the rate
         reaches 0 is the terminal speed.
     """
+    e = forward_edge_terms(box)
     speeds = np.atleast_2d(np.asarray(curve_speeds_rad_s, dtype=float))
     limits = np.atleast_2d(np.asarray(curve_limits, dtype=float))
     speeds, limits = np.broadcast_arrays(speeds, limits)
-    beta = np.asarray(beta_max, dtype=float)[..., None]
-    d = np.asarray(disturbance_max, dtype=float)[..., None]
+    beta = np.asarray(e.beta, dtype=float)[..., None]
     x0, x1, y0, y1 = speeds[:, :-1], speeds[:, 1:], limits[:, :-1], limits[:, 1:]
     with np.errstate(divide="ignore", invalid="ignore"):
         seg_slope = (y1 - y0) / (x1 - x0)
     out = []
     for flat, offset, alpha in (
         (np.asarray(u_high, dtype=float)[..., None],
-         -d - np.asarray(coulomb_accelerate, dtype=float)[..., None],
-         -np.asarray(alpha_accelerate, dtype=float)[..., None]),
+         -np.asarray(e.resist_accelerate, dtype=float)[..., None],
+         -np.asarray(e.alpha_accelerate, dtype=float)[..., None]),
         (-np.asarray(u_low, dtype=float)[..., None],
-         -d + np.asarray(coulomb_brake, dtype=float)[..., None],
-         np.asarray(alpha_brake, dtype=float)[..., None]),
+         np.asarray(e.resist_brake, dtype=float)[..., None],
+         np.asarray(e.alpha_brake, dtype=float)[..., None]),
     ):
         # Each segment splits at the crossing x_c with the flat limit (clipped to it).
         with np.errstate(divide="ignore", invalid="ignore"):

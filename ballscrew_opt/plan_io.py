@@ -10,8 +10,11 @@ arrival t_f (the last row is exactly t_f), and the columns :data:`COLUMNS`:
 * ``tau_high, tau_low`` -- the input envelope of eq (12) at (a, v), input units
   (:meth:`ballscrew_opt.envelope.Envelope.tau_high` / ``tau_low``): the largest
   and smallest input some plant of the box may need to follow the row;
-* ``u_feedforward`` -- the nominal plant's input beta_hat a + alpha_hat v (no
-  disturbance), input units: what a drive's feedforward would send.
+* ``u_feedforward`` -- the nominal plant's input beta_hat a + alpha_hat v +
+  c_hat sgn(v) + L (no disturbance; c_hat the centre of the dry friction, L the
+  constant load of the move's own direction, :func:`ballscrew_opt.axis.feedforward_load`),
+  input units: what a drive's feedforward would send
+  (:func:`ballscrew_opt.envelope.nominal_input`).
 
 :func:`export_plan` writes the plan that ``bsopt simulate --trajectory
 time-optimal`` follows; :func:`read_plan` reads any such table (from bsopt, a
@@ -41,7 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from ballscrew_opt.envelope import Envelope
+from ballscrew_opt.axis import feedforward_load
+from ballscrew_opt.envelope import Envelope, nominal_input
 from ballscrew_opt.errors import SolverError, SpecError
 from ballscrew_opt.spec import Problem
 from ballscrew_opt.trajectory import (
@@ -166,16 +170,17 @@ def plan_table(problem: Problem, trajectory: Trajectory,
                               f"v = {v[row]!r} rad/s at t = {t[row]!r} s")
     x[0], v[0], x[-1], v[-1] = 0.0, 0.0, r, 0.0
     envelope = Envelope.from_problem(problem)
-    p = problem.plant
+    direction = 1.0 if r > 0 else -1.0
     return {
         "t_s": t,
         "position_rad": x,
         "velocity_rad_s": v,
         "acceleration_rad_s2": a,
         "jerk_rad_s3": trajectory.jerk(t),
-        "tau_high": envelope.tau_high(a, v, 1.0 if r > 0 else -1.0),
-        "tau_low": envelope.tau_low(a, v, 1.0 if r > 0 else -1.0),
-        "u_feedforward": p.beta_nominal * a + p.alpha_nominal * v,
+        "tau_high": envelope.tau_high(a, v, direction),
+        "tau_low": envelope.tau_low(a, v, direction),
+        "u_feedforward": nominal_input(problem.plant, a, v, direction,
+                                       feedforward_load(problem, direction)),
     }
 
 

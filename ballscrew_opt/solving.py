@@ -112,6 +112,10 @@ def problem_summary(problem: Problem) -> dict[str, Any]:
         "alpha_min": p.alpha_min,
         "alpha_max": p.alpha_max,
         "disturbance_max": p.disturbance_max,
+        **({"coulomb_min": p.coulomb_min, "coulomb_max": p.coulomb_max} if p.has_coulomb
+           else {}),
+        **({"constant_load_min": p.constant_load_min, "constant_load_max": p.constant_load_max}
+           if p.has_constant_load else {}),
         "u_min": u.u_min,
         "u_max": u.u_max,
         "feedback_margin": u.feedback_margin,

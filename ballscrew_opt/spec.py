@@ -19,7 +19,7 @@ move at all?) are not spec errors; they live in :mod:`ballscrew_opt.envelope`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import ClassVar
 
 from ballscrew_opt.errors import SpecError
@@ -116,54 +116,12 @@ class Move:
         return 1.0 if self.distance_rad > 0 else -1.0
 
 
-@dataclass(frozen=True)
-class PlantBox:
-    """Bounds of the uncertain plant ``beta theta'' + alpha theta' = u + d``.
+class _IntervalCentres:
+    """Centre (hat) and half-width (Delta) of each interval of a plant box.
 
-    Parameters
-    ----------
-    beta_min, beta_max : float
-        Inertia per unit input gain, input units * s^2/rad; ``0 < beta_min <= beta_max``.
-    alpha_min, alpha_max : float
-        Viscous friction per unit input gain, input units * s/rad; ``0 <= alpha_min <= alpha_max``.
-    disturbance_max : float
-        Bound D on |d(t)|, input units; ``D >= 0``.
-    coulomb_min, coulomb_max : float, default 0
-        Dry (Coulomb) friction f_c sgn(theta') with f_c in [coulomb_min, coulomb_max],
-        input units; ``0 <= coulomb_min <= coulomb_max``. Unlike d it has a known
-        sign: it opposes the motion (docs/method.md, "Torque-speed curve and dry
-        friction", says how breakaway at theta' = 0 is treated).
+    Shared by :class:`PlantBox` (floats) and :class:`PlantArrays` (arrays, one
+    value per box or plant): written with operators only, so both work.
     """
-
-    SECTION: ClassVar[str] = "plant"
-    beta_min: float
-    beta_max: float
-    alpha_min: float
-    alpha_max: float
-    disturbance_max: float
-    coulomb_min: float = 0.0
-    coulomb_max: float = 0.0
-
-    def __post_init__(self) -> None:
-        s = self.SECTION
-        _check_all_finite(self)
-        if self.coulomb_min < 0:
-            raise SpecError(f"{_key(s, 'coulomb_min')} ({_fmt(self.coulomb_min)}) must be >= 0")
-        _check_order(s, "coulomb_min", "coulomb_max", self)
-        if self.beta_min <= 0:
-            raise SpecError(f"{_key(s, 'beta_min')} ({_fmt(self.beta_min)}) must be > 0")
-        _check_order(s, "beta_min", "beta_max", self)
-        if self.alpha_min < 0:
-            raise SpecError(f"{_key(s, 'alpha_min')} ({_fmt(self.alpha_min)}) must be >= 0")
-        _check_order(s, "alpha_min", "alpha_max", self)
-        if self.disturbance_max < 0:
-            raise SpecError(
-                f"{_key(s, 'disturbance_max')} ({_fmt(self.disturbance_max)}) must be >= 0"
-            )
-        _check_magnitude(
-            self, ("beta_min", "beta_max"),
-            ("alpha_min", "alpha_max", "disturbance_max", "coulomb_min", "coulomb_max"),
-        )
 
     @property
     def coulomb_nominal(self) -> float:
@@ -176,9 +134,14 @@ class PlantBox:
         return 0.5 * (self.coulomb_max - self.coulomb_min)
 
     @property
-    def has_coulomb(self) -> bool:
-        """True when the box has dry friction (coulomb_max > 0)."""
-        return self.coulomb_max > 0.0
+    def constant_load_nominal(self) -> float:
+        """Centre of the constant-load interval, input units."""
+        return 0.5 * (self.constant_load_max + self.constant_load_min)
+
+    @property
+    def constant_load_halfwidth(self) -> float:
+        """Half-width of the constant-load interval, input units."""
+        return 0.5 * (self.constant_load_max - self.constant_load_min)
 
     # The paper's eq (4) notation: centre (hat) and half-width (Delta) of each interval.
     @property
@@ -201,6 +164,94 @@ class PlantBox:
         """Delta-alpha = (alpha_max - alpha_min)/2, input units * s/rad."""
         return 0.5 * (self.alpha_max - self.alpha_min)
 
+
+@dataclass(frozen=True)
+class PlantBox(_IntervalCentres):
+    """Bounds of the uncertain plant ``beta theta'' + alpha theta' + f_c sgn(theta') + L = u + d``.
+
+    Parameters
+    ----------
+    beta_min, beta_max : float
+        Inertia per unit input gain, input units * s^2/rad; ``0 < beta_min <= beta_max``.
+    alpha_min, alpha_max : float
+        Viscous friction per unit input gain, input units * s/rad; ``0 <= alpha_min <= alpha_max``.
+    disturbance_max : float
+        Bound D on |d(t)|, input units; ``D >= 0``.
+    coulomb_min, coulomb_max : float, default 0
+        Dry (Coulomb) friction f_c sgn(theta') with f_c in [coulomb_min, coulomb_max],
+        input units; ``0 <= coulomb_min <= coulomb_max``. Unlike d it has a known
+        sign: it opposes the motion (docs/method.md, "Torque-speed curve and dry
+        friction", says how breakaway at theta' = 0 is treated).
+    constant_load_min, constant_load_max : float, default 0
+        A known-sign constant load L in [constant_load_min, constant_load_max], input
+        units, such as gravity on an inclined or vertical axis: the plant is
+        ``beta theta'' + alpha theta' + f_c sgn(theta') + L = u + d``, so a positive L
+        opposes positive motion (it must be lifted) and helps negative motion. Both
+        bounds of one sign or zero: ``constant_load_min <= constant_load_max`` and not
+        ``constant_load_min < 0 < constant_load_max`` (a load of unknown sign is a
+        disturbance, ``disturbance_max``).
+    """
+
+    SECTION: ClassVar[str] = "plant"
+    beta_min: float
+    beta_max: float
+    alpha_min: float
+    alpha_max: float
+    disturbance_max: float
+    coulomb_min: float = 0.0
+    coulomb_max: float = 0.0
+    constant_load_min: float = 0.0
+    constant_load_max: float = 0.0
+
+    def __post_init__(self) -> None:
+        s = self.SECTION
+        _check_all_finite(self)
+        if self.coulomb_min < 0:
+            raise SpecError(f"{_key(s, 'coulomb_min')} ({_fmt(self.coulomb_min)}) must be >= 0")
+        _check_order(s, "coulomb_min", "coulomb_max", self)
+        _check_order(s, "constant_load_min", "constant_load_max", self)
+        if self.constant_load_min < 0 < self.constant_load_max:
+            raise SpecError(
+                f"{_key(s, 'constant_load_min')} ({_fmt(self.constant_load_min)}) and "
+                f"{_key(s, 'constant_load_max')} ({_fmt(self.constant_load_max)}) must have "
+                "one sign (or be 0): a load of unknown sign belongs in plant.disturbance_max")
+        if self.beta_min <= 0:
+            raise SpecError(f"{_key(s, 'beta_min')} ({_fmt(self.beta_min)}) must be > 0")
+        _check_order(s, "beta_min", "beta_max", self)
+        if self.alpha_min < 0:
+            raise SpecError(f"{_key(s, 'alpha_min')} ({_fmt(self.alpha_min)}) must be >= 0")
+        _check_order(s, "alpha_min", "alpha_max", self)
+        if self.disturbance_max < 0:
+            raise SpecError(
+                f"{_key(s, 'disturbance_max')} ({_fmt(self.disturbance_max)}) must be >= 0"
+            )
+        _check_magnitude(
+            self, ("beta_min", "beta_max"),
+            ("alpha_min", "alpha_max", "disturbance_max", "coulomb_min", "coulomb_max",
+             "constant_load_min", "constant_load_max"),
+        )
+
+    @property
+    def has_coulomb(self) -> bool:
+        """True when the box has dry friction (coulomb_max > 0)."""
+        return self.coulomb_max > 0.0
+
+    @property
+    def has_constant_load(self) -> bool:
+        """True when the box has a constant load (either bound non-zero)."""
+        return self.constant_load_min != 0.0 or self.constant_load_max != 0.0
+
+    def mirrored(self) -> PlantBox:
+        """The box seen by a reverse move written as a forward one (theta -> -theta).
+
+        beta, alpha, D and the friction (which opposes the motion) are unchanged; the
+        constant load changes sign: L in [-constant_load_max, -constant_load_min].
+        """
+        if not self.has_constant_load:
+            return self
+        return replace(self, constant_load_min=-self.constant_load_max,
+                       constant_load_max=-self.constant_load_min)
+
     def vertices(self) -> list[tuple[float, float]]:
         """The four corners (beta, alpha) of the box."""
         return [
@@ -209,6 +260,52 @@ class PlantBox:
             (self.beta_max, self.alpha_min),
             (self.beta_max, self.alpha_max),
         ]
+
+
+
+@dataclass(frozen=True)
+class PlantArrays(_IntervalCentres):
+    """Many plant boxes (or single plants) at once: PlantBox's fields as arrays.
+
+    The batched form the envelope's functions take (:mod:`ballscrew_opt.envelope`):
+    each field is a float or an array of shape (n,) (broadcast together), one value
+    per box; a single known plant has ``min == max``. Not validated (build it from
+    validated boxes or plants).
+    """
+
+    beta_min: object
+    beta_max: object
+    alpha_min: object
+    alpha_max: object
+    disturbance_max: object
+    coulomb_min: object = 0.0
+    coulomb_max: object = 0.0
+    constant_load_min: object = 0.0
+    constant_load_max: object = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # sequences become arrays (numpy only when given one)
+            value = getattr(self, f.name)
+            if isinstance(value, (list, tuple)):
+                import numpy as np
+
+                object.__setattr__(self, f.name, np.asarray(value, dtype=float))
+
+    @classmethod
+    def from_box(cls, box: PlantBox) -> PlantArrays:
+        """The same box, as a batch of one (float fields)."""
+        return cls(*(getattr(box, f.name) for f in fields(PlantBox)))
+
+    @classmethod
+    def plants(cls, beta, alpha, disturbance_max, coulomb=0.0, constant_load=0.0) -> PlantArrays:
+        """Known plants (degenerate boxes) with |d| <= disturbance_max."""
+        return cls(beta, beta, alpha, alpha, disturbance_max, coulomb, coulomb,
+                   constant_load, constant_load)
+
+    def mirrored(self) -> PlantArrays:
+        """As :meth:`PlantBox.mirrored`: the constant load changes sign."""
+        return replace(self, constant_load_min=-self.constant_load_max,
+                       constant_load_max=-self.constant_load_min)
 
 
 #: Relative tolerance of the concavity test of `input.torque_speed` (slopes
@@ -555,6 +652,15 @@ class AxisData:
     disturbance_torque_nm : float, N m, >= 0, default 0
         Bound on the disturbance torque at the shaft (Coulomb friction, preload
         drag, process force).
+    incline_deg : float, degrees in [-90, 90], default 0
+        The axis's angle to the horizontal, positive when the positive direction
+        climbs (90: vertical, positive up). Gravity then pulls the load down the
+        incline with m g sin(incline), a known-sign constant load
+        (:func:`ballscrew_opt.axis.gravity_load`, ``plant.constant_load_*``).
+    screw_efficiency : float in (0, 1], default 0.9
+        Ball-screw efficiency eta: lifting takes m g sin(i) l / (2 pi eta) at the
+        shaft, lowering gives back eta m g sin(i) l / (2 pi). Used only for the
+        gravity load.
     """
 
     SECTION: ClassVar[str] = "axis"
@@ -580,6 +686,8 @@ class AxisData:
     amplifier_gain_max_a_v: float | None = None
     torque_gain_tolerance: float | None = None
     disturbance_torque_nm: float = 0.0
+    incline_deg: float = 0.0
+    screw_efficiency: float = 0.9
 
     def __post_init__(self) -> None:
         s = self.SECTION
@@ -641,6 +749,12 @@ class AxisData:
         tol = self.torque_gain_tolerance
         if tol is not None and not 0 <= tol < 1:
             raise SpecError(f"{_key(s, 'torque_gain_tolerance')} ({_fmt(tol)}) must be in [0, 1)")
+        if not -90 <= self.incline_deg <= 90:
+            raise SpecError(f"{_key(s, 'incline_deg')} ({_fmt(self.incline_deg)}) must be in "
+                            "[-90, 90] (90: vertical, the positive direction up)")
+        if not 0 < self.screw_efficiency <= 1:
+            raise SpecError(f"{_key(s, 'screw_efficiency')} ({_fmt(self.screw_efficiency)}) "
+                            "must be in (0, 1]")
 
     @property
     def gain_range(self) -> tuple[float, float]:

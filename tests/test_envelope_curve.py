@@ -165,6 +165,7 @@ def test_speed_curve_value_matches_interp():
 def test_edge_piece_arrays_match_edge_pieces(paper_problem):
     # The vectorised pieces (for sizing) against the scalar ones, on three boxes.
     from ballscrew_opt.envelope import edge_piece_arrays
+    from ballscrew_opt.spec import PlantArrays
 
     curves = [((0, 5.0), (150, 5.0), (400, 2.0)), ((0, 4.0), (100, 3.9), (300, 1.0)),
               ((0, 6.0), (200, 5.5), (350, 4.0))]
@@ -172,10 +173,11 @@ def test_edge_piece_arrays_match_edge_pieces(paper_problem):
                                        plant={"coulomb_min": 0.01 * i, "coulomb_max": 0.02 * i}))
             for i, c in enumerate(curves)]
     p = paper_problem.plant
-    acc, brk = edge_piece_arrays(
-        p.beta_max, p.alpha_max, p.alpha_min, p.disturbance_max, -5.0, 5.0,
-        [c.curve.speeds_rad_s for c in envs], [c.curve.limits for c in envs],
-        [e.plant.coulomb_max for e in envs], [e.plant.coulomb_min for e in envs])
+    box = PlantArrays(p.beta_min, p.beta_max, p.alpha_min, p.alpha_max, p.disturbance_max,
+                      np.array([e.plant.coulomb_min for e in envs]),
+                      np.array([e.plant.coulomb_max for e in envs]))
+    acc, brk = edge_piece_arrays(box, -5.0, 5.0, [c.curve.speeds_rad_s for c in envs],
+                                 [c.curve.limits for c in envs])
     v = np.linspace(0.0, 399.0, 800)
     for i, env in enumerate(envs):
         for arrays, pieces in zip((acc, brk), env.edge_pieces(), strict=True):

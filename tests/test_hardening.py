@@ -248,8 +248,9 @@ def test_ctrl_c_early_and_late_is_one_line_exit_130():
     # any bsopt code and can still print a traceback; bsopt's imports come right after.
     startup = _startup_s()
     for delay in (0.05, 0.1, 0.2, 0.4, 0.8):
+        # N = 3000: at the default N the whole solve can end before the last signal
         proc = subprocess.Popen([PYTHON, "-c", "from bsopt.app import main; main()",
-                                 "solve", "-m", "casadi", "-m", "convex"], cwd=ROOT,
+                                 "solve", "-m", "casadi", "-m", "convex", "-N", "3000"], cwd=ROOT,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         time.sleep(2 * startup + delay)
         proc.send_signal(signal.SIGINT)

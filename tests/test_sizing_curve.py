@@ -22,6 +22,7 @@ from ballscrew_opt.sizing.catalogue import catalogue_from_text, load_catalogues,
 from ballscrew_opt.sizing.evaluate import axis_arrays, size_axis
 from ballscrew_opt.sizing.problem import candidate_problem
 from ballscrew_opt.sizing.spec import load_sizing_spec
+from ballscrew_opt.spec import PlantArrays
 
 RPM = 2 * math.pi / 60
 
@@ -56,8 +57,8 @@ def test_piecewise_move_times_equal_scalar_exact_on_random_problems():
     torques = np.stack([peak, peak, t_end], axis=1)
     r = rng.uniform(1.0, 2000.0, n)
     vmax = np.where(rng.uniform(size=n) < 0.3, rng.uniform(50.0, 600.0, n), np.inf)
-    acc, brk = edge_piece_arrays(beta, a_max, a_min, dist, -(peak - eta), peak - eta, speeds,
-                                 torques - eta[:, None])
+    box = PlantArrays(beta, beta, a_min, a_max, dist)
+    acc, brk = edge_piece_arrays(box, -(peak - eta), peak - eta, speeds, torques - eta[:, None])
     times = piecewise_move_times(r, acc, brk, vmax)
     cruising = 0
     for i in range(n):

@@ -1,7 +1,10 @@
 """Guaranteed set-membership identification of (beta, alpha) from one logged move.
 
-The plant is beta theta'' + alpha theta' = u + d with |d| <= D (d may be any
-bounded measurable function: friction, a sinusoid, noise, an adversary). A move
+The plant is beta theta'' + alpha theta' + L = u + d with |d| <= D (d may be any
+bounded measurable function: friction, a sinusoid, noise, an adversary) and L
+in [L_min, L_max] a known-sign constant load (gravity; 0 on a horizontal axis):
+a known term, whose centre is subtracted from the input's double integral and
+whose half-width counts like D. A move
 that starts from rest (theta(0) = theta'(0) = 0) integrated twice gives, at
 every sample instant t_k,
 
@@ -145,6 +148,7 @@ def move_constraints(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: PlantBox | dict, input_error_bound: float = 0.0,
     from_rest: bool = True, windows: tuple[int, ...] = WINDOW_SAMPLES,
+    constant_load=(0.0, 0.0),
 ) -> MoveConstraints:
     """The inequalities a logged move gives in (beta, alpha), for n plants at once.
 
@@ -182,6 +186,11 @@ def move_constraints(
         rest); the windowed ones hold whatever the initial velocity.
     windows : tuple of int
         Half-widths of the windows, samples.
+    constant_load : (float or array_like, float or array_like), default (0, 0)
+        [L_min, L_max] of a known-sign constant load (gravity), input units: the
+        plant is beta theta'' + alpha theta' + L = u + d. A known term, not noise:
+        integrated twice it is L t^2 / 2 (from rest) and L w^2 (a window), so the
+        centre L_hat comes off the right side and only the half-width widens it.
 
     Returns
     -------
@@ -199,6 +208,9 @@ def move_constraints(
     h, q = float(sample_time_s), 2.0 * math.pi / float(counts_per_rev)
     e_u = float(input_error_bound)
     d_tot = float(disturbance_max) + e_u
+    load_lo, load_hi = (np.asarray(x, dtype=float) for x in constant_load)
+    load_hat, load_hw = 0.5 * (load_lo + load_hi), 0.5 * (load_hi - load_lo)
+    load_abs = np.maximum(np.abs(load_lo), np.abs(load_hi))
     n_rows = counts.shape[0]
     t = (np.arange(n_rows) * h)[:, None]
     p = counts * q
@@ -209,16 +221,18 @@ def move_constraints(
     u_abs = np.max(np.abs(u), axis=0) + e_u
     t_end = n_rows * h
     with np.errstate(divide="ignore"):
-        v_cap = (u_abs + float(disturbance_max)) * np.minimum(t_end / b_min, 1.0 / a_min)
-    accel = (np.abs(u) + d_tot + a_max * v_cap) / b_min  # |theta''| bound on each sample
+        v_cap = (u_abs + float(disturbance_max) + load_abs) * np.minimum(t_end / b_min,
+                                                                          1.0 / a_min)
+    accel = (np.abs(u) + d_tot + load_abs + a_max * v_cap) / b_min  # |theta''| on each sample
     quad = np.concatenate([zero, np.cumsum(h ** 3 / 12.0 * accel[:-1], axis=0)])
     blocks = []  # (P_lo, P_hi, Q_lo, Q_hi, R, width, magnitude), each (rows, n)
     if from_rest:
         k = np.unique(np.linspace(1, n_rows - 1, min(n_rows - 1, MAX_REST_ROWS)).astype(int)) \
             if n_rows > 1 else np.zeros(0, dtype=int)
         tk = t[k]
-        blocks.append((p[k], p[k] + q, trap[k] - quad[k], trap[k] + q * tk + quad[k], u2[k],
-                       np.broadcast_to(0.5 * d_tot * tk * tk, p[k].shape)))
+        blocks.append((p[k], p[k] + q, trap[k] - quad[k], trap[k] + q * tk + quad[k],
+                       u2[k] - 0.5 * load_hat * tk * tk,
+                       np.broadcast_to(0.5 * (d_tot + load_hw) * tk * tk, p[k].shape)))
     for m in windows:
         if 2 * m >= n_rows:
             continue
@@ -229,8 +243,9 @@ def move_constraints(
         q_mid = trap[a_] - 2.0 * trap[j] + trap[b_]
         e_quad = quad[b_] - quad[a_]
         blocks.append((second - 2.0 * q, second + 2.0 * q, q_mid - w * q - e_quad,
-                       q_mid + w * q + e_quad, u2[a_] - 2.0 * u2[j] + u2[b_],
-                       np.full_like(second, d_tot * w * w)))
+                       q_mid + w * q + e_quad,
+                       u2[a_] - 2.0 * u2[j] + u2[b_] - load_hat * w * w,
+                       np.broadcast_to((d_tot + load_hw) * w * w, second.shape)))
     if not blocks:
         raise SpecError("a move log needs at least 2 samples")
     p_lo, p_hi, q_lo, q_hi, r, width = (np.concatenate(x, axis=0)
@@ -520,6 +535,7 @@ def friction_constraints(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
     smoothing_velocity_rad_s: float = 0.0, windows: tuple[int, ...] = WINDOW_SAMPLES,
+    constant_load: tuple[float, float] = (0.0, 0.0),
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Inequalities A [beta, alpha, f_c] <= b of one logged move from rest (one plant).
 
@@ -546,6 +562,8 @@ def friction_constraints(
         When the friction is f_c tanh(theta'/v_s) instead of f_c sgn(theta')
         (the simulator's Coulomb class, v_s = 0.1 rad/s), the gap
         f_c (1 - tanh(v_min / v_s)) on proven samples is added to D.
+    constant_load : (float, float), default (0, 0)
+        [L_min, L_max], a known constant load (as :func:`move_constraints`).
 
     Returns
     -------
@@ -566,6 +584,9 @@ def friction_constraints(
     h, q = float(sample_time_s), 2.0 * math.pi / float(counts_per_rev)
     e_u = float(input_error_bound)
     d_tot = float(disturbance_max) + e_u
+    load_lo, load_hi = float(constant_load[0]), float(constant_load[1])
+    load_hat, load_hw = 0.5 * (load_lo + load_hi), 0.5 * (load_hi - load_lo)
+    load_abs = max(abs(load_lo), abs(load_hi))
     n = counts.size
     t = np.arange(n) * h
     p = counts * q
@@ -574,9 +595,9 @@ def friction_constraints(
     trap = np.concatenate([[0.0], np.cumsum(0.5 * h * (p[:-1] + p[1:]))])
     u_abs = float(np.max(np.abs(u))) + e_u
     t_end = n * h
-    v_cap = (u_abs + d_tot + c_max) * (min(t_end / b_min, 1.0 / a_min) if a_min > 0
-                                       else t_end / b_min)
-    accel = (np.abs(u) + d_tot + c_max + a_max * v_cap) / b_min
+    v_cap = (u_abs + d_tot + c_max + load_abs) * (min(t_end / b_min, 1.0 / a_min) if a_min > 0
+                                                  else t_end / b_min)
+    accel = (np.abs(u) + d_tot + c_max + load_abs + a_max * v_cap) / b_min
     quad = np.concatenate([[0.0], np.cumsum(h ** 3 / 12.0 * accel[:-1])])
     # proven sign on sample j = [t_j, t_j+1]: the mean velocity over it lies in
     # [(dp - q)/h, (dp + q)/h]; theta' differs from it by at most accel_j h there
@@ -603,8 +624,8 @@ def friction_constraints(
     tk = t[k]
     rows_lo.append(np.stack([p[k], trap[k] - quad[k], f_lo[k]], axis=1))
     rows_hi.append(np.stack([p[k] + q, trap[k] + q * tk + quad[k], f_hi[k]], axis=1))
-    rhs.append(u2[k])
-    width.append(0.5 * (d_tot + gap) * tk * tk)
+    rhs.append(u2[k] - 0.5 * load_hat * tk * tk)
+    width.append(0.5 * (d_tot + gap + load_hw) * tk * tk)
     ksum = np.concatenate([[0], np.cumsum(known)])
     for m in windows:
         if 2 * m >= n:
@@ -623,8 +644,8 @@ def friction_constraints(
         fw = sgn * w * w
         rows_lo.append(np.stack([second - 2.0 * q, q_mid - w * q - e_quad, fw], axis=1))
         rows_hi.append(np.stack([second + 2.0 * q, q_mid + w * q + e_quad, fw], axis=1))
-        rhs.append(u2[a_] - 2.0 * u2[j] + u2[b_])
-        width.append(np.full(j.size, (d_tot + gap) * w * w))
+        rhs.append(u2[a_] - 2.0 * u2[j] + u2[b_] - load_hat * w * w)
+        width.append(np.full(j.size, (d_tot + gap + load_hw) * w * w))
     lo, hi = np.concatenate(rows_lo), np.concatenate(rows_hi)
     r, wd = np.concatenate(rhs), np.concatenate(width)
     scale = (np.abs(r) + wd + b_max * np.maximum(np.abs(lo[:, 0]), np.abs(hi[:, 0]))
@@ -676,7 +697,7 @@ def lp_box_nd(lower, upper, a_matrix, b_vector):
 def identify_friction(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
-    smoothing_velocity_rad_s: float = 0.0,
+    smoothing_velocity_rad_s: float = 0.0, constant_load: tuple[float, float] = (0.0, 0.0),
 ) -> FrictionIdentification:
     """The (beta, alpha, f_c) box of one logged move from rest (:func:`friction_constraints`).
 
@@ -688,7 +709,8 @@ def identify_friction(
     prior_t = tuple(float(prior[k]) for k in keys)
     a, b, known = friction_constraints(position_counts, input_applied, sample_time_s,
                                        counts_per_rev, disturbance_max, prior,
-                                       input_error_bound, smoothing_velocity_rad_s)
+                                       input_error_bound, smoothing_velocity_rad_s,
+                                       constant_load=constant_load)
     lower = np.array(prior_t[0::2])
     upper = np.array(prior_t[1::2])
     res = lp_box_nd(lower, upper, a, b)
@@ -705,7 +727,7 @@ def identify_friction(
 def refine_friction(
     first: Identification, position_counts, input_applied, sample_time_s: float,
     counts_per_rev: float, disturbance_max: float, coulomb, input_error_bound: float = 0.0,
-    smoothing_velocity_rad_s: float = 0.0,
+    smoothing_velocity_rad_s: float = 0.0, constant_load: tuple[float, float] = (0.0, 0.0),
 ) -> FrictionIdentification:
     """The (beta, alpha, f_c) box of one plant's move, starting from its (beta, alpha) cut.
 
@@ -728,6 +750,8 @@ def refine_friction(
         Prior [coulomb_min, coulomb_max], input units.
     input_error_bound, smoothing_velocity_rad_s : float
         As :func:`identify_friction`.
+    constant_load : (float, float), default (0, 0)
+        [L_min, L_max] of a known constant load (:func:`move_constraints`).
 
     Returns
     -------
@@ -742,7 +766,8 @@ def refine_friction(
     keys = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
     inner = dict(zip(keys, tuple(first.box) + (c0, c1), strict=True))
     fr = identify_friction(position_counts, input_applied, sample_time_s, counts_per_rev,
-                           disturbance_max, inner, input_error_bound, smoothing_velocity_rad_s)
+                           disturbance_max, inner, input_error_bound, smoothing_velocity_rad_s,
+                           constant_load)
     rows = first.rows + fr.rows
     if not fr.consistent:
         return FrictionIdentification(prior6, prior6, False, rows, fr.sign_known_fraction,

@@ -309,7 +309,8 @@ def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: 
                             log.encoder_counts_per_rev,
                             identification_bound(problem) if disturbance_max is None
                             else disturbance_max, box,
-                            input_error_bound=input_error_bound)
+                            input_error_bound=input_error_bound,
+                            constant_load=(p.constant_load_min, p.constant_load_max))
     return identify(cons, [prior])[0]
 
 
@@ -349,7 +350,8 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
                          disturbance_max=p.disturbance_max + prior[5])
     return refine_friction(first, log.position_counts, log.input_applied, log.sample_time_s,
                            log.encoder_counts_per_rev, p.disturbance_max, prior[4:],
-                           input_error_bound, COULOMB_VELOCITY_RAD_S)
+                           input_error_bound, COULOMB_VELOCITY_RAD_S,
+                           (p.constant_load_min, p.constant_load_max))
 
 
 def identification_bound(problem: Problem) -> float:

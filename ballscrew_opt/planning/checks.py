@@ -109,7 +109,7 @@ def check_plan(
         sample = trajectory.sample(grid_s)
         a, v = sample.acceleration_rad_s2, sample.velocity_rad_s
     p = envelope.plant
-    if envelope.curve is None and not p.coulomb_max:
+    if envelope.curve is None and not p.coulomb_max and not p.has_constant_load:
         room_high = envelope.u_high - p.disturbance_max
         room_low = -envelope.u_low - p.disturbance_max
         excess_high = float(np.max(envelope.tau_high(a, v) - envelope.u_high))
