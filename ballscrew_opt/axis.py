@@ -190,6 +190,57 @@ def axis_box(
 GRAVITY_M_S2 = 9.80665
 
 
+# --- the screw shaft's critical speed (axis physics; sizing checks it) -----------
+#: Young's modulus of the screw shaft, Pa (THK A15, E = 2.06e5 N/mm^2).
+STEEL_YOUNG_MODULUS_PA = 2.06e11
+#: Safety factor on the critical speed (THK A15 eq 7 and HIWIN: 80 % of critical).
+CRITICAL_SPEED_SAFETY = 0.8
+
+#: End fixity -> (lambda_1 of the critical speed, N of the buckling load).
+#: lambda_1: THK A15 eq (7) table (1.875, 3.142, 3.927, 4.73); N: THK A15 eq (5)
+#: table and HIWIN/NSK (0.25, 1, 2, 4).
+END_FIXITY: dict[str, tuple[float, float]] = {
+    "fixed-free": (1.875, 0.25),
+    "supported-supported": (3.142, 1.0),
+    "fixed-supported": (3.927, 2.0),
+    "fixed-fixed": (4.730, 4.0),
+}
+
+
+def check_end_fixity(name: str, key: str = "end_fixity") -> str:
+    """Return ``name`` if it is a known end fixity, else raise SpecError."""
+    if name not in END_FIXITY:
+        raise SpecError(
+            f"`{key}` ({name!r}) must be one of: " + ", ".join(END_FIXITY)
+        )
+    return name
+
+
+def critical_speed_rpm(root_diameter_m, length_m, end_fixity: str, safety=CRITICAL_SPEED_SAFETY):
+    """Permissible speed from the shaft's first bending mode, rpm (THK A15 eq 7).
+
+    N = safety * 60 lambda^2 / (2 pi L^2) * sqrt(E I / (rho A)),  I/A = d_r^2 / 16.
+
+    Parameters
+    ----------
+    root_diameter_m : array_like, m
+        Thread minor diameter d_r.
+    length_m : array_like, m
+        Distance between the two mounting surfaces l_b.
+    end_fixity : str
+        One of :data:`END_FIXITY`.
+    safety : float, default 0.8
+        1.0 gives the critical speed itself.
+    """
+    lam = END_FIXITY[check_end_fixity(end_fixity)][0]
+    d = np.asarray(root_diameter_m, dtype=float)
+    length = np.asarray(length_m, dtype=float)
+    omega = lam**2 / length**2 * np.sqrt(STEEL_YOUNG_MODULUS_PA / STEEL_DENSITY_KG_M3) * d / 4.0
+    return safety * omega * 60.0 / (2 * math.pi)
+
+
+
+
 def gravity_load(load_mass_min_kg, load_mass_max_kg, lead_m, incline_deg, efficiency=1.0,
                  gain_min=1.0, gain_max=1.0):
     """The constant load of gravity on an inclined screw axis, per unit input (vectorised).
@@ -481,8 +532,6 @@ def unlimited_speed_warning(problem: Problem) -> str | None:
     axis = getattr(problem, "axis", None)
     if axis is None or _math.isfinite(problem.limits.velocity_max_rad_s):
         return None
-    from ballscrew_opt.sizing.physics import critical_speed_rpm
-
     rpm = float(critical_speed_rpm(ROOT_DIAMETER_FRACTION * axis.screw_diameter_m,
                                    axis.screw_length_m, "fixed-supported"))
     return (

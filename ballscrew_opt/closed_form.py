@@ -34,7 +34,7 @@ import numpy as np
 
 from ballscrew_opt.envelope import Envelope, forward_edge_terms
 from ballscrew_opt.errors import InfeasibleError, SpecError
-from ballscrew_opt.planning.result import STATUS_INFEASIBLE, STATUS_OPTIMAL
+from ballscrew_opt.result import STATUS_INFEASIBLE, STATUS_OPTIMAL
 from ballscrew_opt.spec import PlantBox, Problem
 from ballscrew_opt.trajectory import TriangularProfile
 

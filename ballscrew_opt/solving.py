@@ -17,7 +17,7 @@ from ballscrew_opt.closed_form import ClosedFormResult, closed_form_arrival
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.planning.bounds import gain_percent, lower_bound, nominal_optimal
 from ballscrew_opt.planning.exact import solve_exact
-from ballscrew_opt.planning.result import PlanResult
+from ballscrew_opt.result import PlanResult
 from ballscrew_opt.spec import Problem
 
 

@@ -155,7 +155,7 @@ def test_velocity_limit_zero_exit_3(tmp_path):
 
 def test_solver_failure_exit_4(monkeypatch):
     import ballscrew_opt.planning.casadi_ocp as ocp
-    from ballscrew_opt.planning.result import PlanResult
+    from ballscrew_opt.result import PlanResult
 
     def failing(*args, **kwargs):
         return PlanResult("casadi", "solver_failure", "IPOPT did not converge: Restoration_Failed",

@@ -37,7 +37,7 @@ import numpy as np
 from ballscrew_opt.axis import feedforward_load
 from ballscrew_opt.envelope import Envelope, SpeedCurve, edge_coefficients
 from ballscrew_opt.planning.exact import bang_bang_move_times, exact_plan
-from ballscrew_opt.planning.result import STATUS_INFEASIBLE, PlanResult
+from ballscrew_opt.result import STATUS_INFEASIBLE, PlanResult
 from ballscrew_opt.spec import PlantArrays, Problem
 
 #: Grid over [alpha_min, alpha_max] for the lower bound before polishing.

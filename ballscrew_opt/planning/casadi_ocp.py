@@ -50,7 +50,7 @@ import numpy as np
 from ballscrew_opt.envelope import Envelope
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.planning.checks import PlanTolerances, check_plan
-from ballscrew_opt.planning.result import (
+from ballscrew_opt.result import (
     STATUS_INFEASIBLE,
     STATUS_OPTIMAL,
     STATUS_SOLVER_FAILURE,

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ballscrew_opt.envelope import EdgePiece, Envelope, LinearAcceleration
-from ballscrew_opt.planning.result import (
+from ballscrew_opt.result import (
     STATUS_INFEASIBLE,
     STATUS_OPTIMAL,
     STATUS_SOLVER_FAILURE,

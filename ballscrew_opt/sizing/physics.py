@@ -16,25 +16,24 @@ import math
 import numpy as np
 
 from ballscrew_opt.axis import (  # noqa: F401  (re-exported: one implementation in axis.py)
+    CRITICAL_SPEED_SAFETY,
+    END_FIXITY,
+    GRAVITY_M_S2,
     PAPER_PRINTED_BOX,
     STEEL_DENSITY_KG_M3,
+    STEEL_YOUNG_MODULUS_PA,
     Interval,
     Section51Reproduction,
     axis_box,
+    check_end_fixity,
+    critical_speed_rpm,
     cylinder_inertia_kgm2,
     plant_box_from_physics,
     reflected_damping_nms_rad,
     reflected_mass_inertia_kgm2,
     reproduce_section_5_1,
 )
-from ballscrew_opt.errors import SpecError
 
-#: Young's modulus of the screw shaft, Pa (THK A15, E = 2.06e5 N/mm^2).
-STEEL_YOUNG_MODULUS_PA = 2.06e11
-#: Standard gravity, m/s^2.
-GRAVITY_M_S2 = 9.80665
-#: Safety factor on the critical speed (THK A15 eq 7 and HIWIN: 80 % of critical).
-CRITICAL_SPEED_SAFETY = 0.8
 #: Safety factor on the Euler buckling load (THK A15 eq 5, HIWIN/NSK: 0.5).
 BUCKLING_SAFETY = 0.5
 #: Axial load at which one nut of a double-nut preload unloads, in units of the
@@ -43,26 +42,6 @@ PRELOAD_RELEASE_RATIO = 2.0**1.5
 #: Coefficient of the preload drag torque T_d = 0.05 (tan lead angle)^-0.5 F_a0 l / 2pi
 #: (THK A15, "Torque Due to a Preload on the Ball Screw").
 PRELOAD_TORQUE_COEFFICIENT = 0.05
-
-#: End fixity -> (lambda_1 of the critical speed, N of the buckling load).
-#: lambda_1: THK A15 eq (7) table (1.875, 3.142, 3.927, 4.73); N: THK A15 eq (5)
-#: table and HIWIN/NSK (0.25, 1, 2, 4).
-END_FIXITY: dict[str, tuple[float, float]] = {
-    "fixed-free": (1.875, 0.25),
-    "supported-supported": (3.142, 1.0),
-    "fixed-supported": (3.927, 2.0),
-    "fixed-fixed": (4.730, 4.0),
-}
-
-
-def check_end_fixity(name: str, key: str = "end_fixity") -> str:
-    """Return ``name`` if it is a known end fixity, else raise SpecError."""
-    if name not in END_FIXITY:
-        raise SpecError(
-            f"`{key}` ({name!r}) must be one of: " + ", ".join(END_FIXITY)
-        )
-    return name
-
 
 # --- torques -----------------------------------------------------------------------
 def force_to_torque_nm(force_n, lead_m, efficiency=1.0):
@@ -84,29 +63,6 @@ def preload_torque_nm(preload_n, lead_m, nominal_diameter_m):
 
 
 # --- screw shaft checks ----------------------------------------------------------
-def critical_speed_rpm(root_diameter_m, length_m, end_fixity: str, safety=CRITICAL_SPEED_SAFETY):
-    """Permissible speed from the shaft's first bending mode, rpm (THK A15 eq 7).
-
-    N = safety * 60 lambda^2 / (2 pi L^2) * sqrt(E I / (rho A)),  I/A = d_r^2 / 16.
-
-    Parameters
-    ----------
-    root_diameter_m : array_like, m
-        Thread minor diameter d_r.
-    length_m : array_like, m
-        Distance between the two mounting surfaces l_b.
-    end_fixity : str
-        One of :data:`END_FIXITY`.
-    safety : float, default 0.8
-        1.0 gives the critical speed itself.
-    """
-    lam = END_FIXITY[check_end_fixity(end_fixity)][0]
-    d = np.asarray(root_diameter_m, dtype=float)
-    length = np.asarray(length_m, dtype=float)
-    omega = lam**2 / length**2 * np.sqrt(STEEL_YOUNG_MODULUS_PA / STEEL_DENSITY_KG_M3) * d / 4.0
-    return safety * omega * 60.0 / (2 * math.pi)
-
-
 def buckling_load_n(root_diameter_m, length_m, end_fixity: str, safety=BUCKLING_SAFETY):
     """Permissible compressive load from Euler buckling, N (THK A15 eq 5).
 
