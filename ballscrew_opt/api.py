@@ -230,8 +230,12 @@ def export_plan(problem: ProblemLike, path: str | Path, force: bool = False,
     from ballscrew_opt.plan_io import export_plan as _export
 
     with _parameters():
-        return _export(_problem(problem), path, force=force, trajectory=trajectory,
-                       option="path")
+        problem = _problem(problem)
+        if trajectory is None:
+            from ballscrew_opt.solving import time_optimal_plan
+
+            trajectory = time_optimal_plan(problem).require().trajectory
+        return _export(problem, path, trajectory, force=force, option="path")
 
 
 def read_plan(path: str | Path, problem: ProblemLike | bool = False) -> Trajectory:

@@ -34,8 +34,6 @@ layout, title or name have the same digest.
 from __future__ import annotations
 
 import csv
-import dataclasses
-import hashlib
 import io
 import json
 import math
@@ -47,6 +45,7 @@ import numpy as np
 from ballscrew_opt.axis import feedforward_load
 from ballscrew_opt.envelope import Envelope, nominal_input
 from ballscrew_opt.errors import SolverError, SpecError
+from ballscrew_opt.problem_io import problem_digest
 from ballscrew_opt.spec import Problem
 from ballscrew_opt.trajectory import (
     PiecewiseConstantAcceleration,
@@ -95,30 +94,6 @@ JSON_FORMAT_VERSION = 1
 
 
 # --- the problem digest ------------------------------------------------------------
-def _canonical(value: Any) -> Any:
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return value
-    if isinstance(value, dict):
-        return {str(k): _canonical(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_canonical(v) for v in value]
-    return value
-
-
-def problem_digest(problem: Problem) -> str:
-    """SHA-256 (hex) of the problem's canonical content (see the module docstring)."""
-    content = dataclasses.asdict(problem)
-    content.pop("title", None)
-    content.pop("source", None)
-    text = json.dumps(_canonical(content), sort_keys=True, separators=(",", ":"),
-                      allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
 # --- writing -------------------------------------------------------------------
 def sample_times(duration_s: float, sample_time_s: float) -> np.ndarray:
     """0, T_s, 2 T_s, ... below t_f, then t_f exactly, s.
@@ -249,8 +224,8 @@ def _csv_text(columns: dict[str, np.ndarray]) -> str:
     return out.getvalue()
 
 
-def export_plan(problem: Problem, path: str | Path, force: bool = False,
-                trajectory: Trajectory | None = None, option: str = "path") -> Path:
+def export_plan(problem: Problem, path: str | Path, trajectory: Trajectory,
+                force: bool = False, option: str = "path") -> Path:
     """Write a plan table to ``path`` (``.csv`` or ``.json``).
 
     Parameters
@@ -262,10 +237,9 @@ def export_plan(problem: Problem, path: str | Path, force: bool = False,
         phases, switch times, envelope check) and ``"problem"`` (digest, title).
     force : bool, default False
         Replace an existing file (otherwise SpecError).
-    trajectory : Trajectory, optional
-        The plan to write. Default: the plan ``simulate --trajectory
-        time-optimal`` follows (:func:`ballscrew_opt.solving.time_optimal_plan`:
-        exact, or jerk-limited CasADi when the problem has a jerk limit).
+    trajectory : Trajectory
+        The plan to write, as given (the caller plans: :func:`ballscrew_opt.api.export_plan`
+        defaults to :func:`ballscrew_opt.solving.time_optimal_plan`).
     option : str
         Name of the parameter or flag for messages.
 
@@ -280,7 +254,6 @@ def export_plan(problem: Problem, path: str | Path, force: bool = False,
     InfeasibleError, SolverError
         No plan.
     """
-    from ballscrew_opt.solving import plan_method, time_optimal_plan
     from ballscrew_opt.toml_write import write_new_text
 
     file = Path(path)
@@ -289,11 +262,7 @@ def export_plan(problem: Problem, path: str | Path, force: bool = False,
         raise SpecError(f"{option} {str(file)!r} must end in .csv or .json")
     if file.exists() and not force and not file.is_dir():
         raise SpecError(f"{option} {str(file)!r} exists; pass --force to replace it")
-    if trajectory is None:
-        method = plan_method(problem)
-        trajectory = time_optimal_plan(problem).require().trajectory
-    else:
-        method = _method_of(trajectory)
+    method = _method_of(trajectory)
     columns = plan_table(problem, trajectory)
     if suffix == ".csv":
         text = _csv_text(columns)

@@ -9,6 +9,8 @@ beta > 0, ...) are checked by the dataclasses themselves.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
 import tomllib
 from importlib import resources
@@ -419,3 +421,42 @@ def load_problem(path: str | Path | None = None) -> Problem:
         return problem_from_dict(data, source=str(file))
     except SpecError as exc:
         raise SpecError(f"{file}: {exc}") from None
+
+
+# --- the problem's digest (plan files and move logs carry it) -----------------------
+#: Keys added after digests were written into plan files and logs, left out of the
+#: digest at their defaults so that those files still match their problems.
+_DIGEST_OMIT_AT_DEFAULT: dict[str, dict[str, float]] = {
+    "plant": {"constant_load_min": 0.0, "constant_load_max": 0.0},
+    "axis": {"incline_deg": 0.0, "screw_efficiency": 0.9},
+}
+
+
+def _canonical(value: Any) -> Any:
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return value
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_canonical(v) for v in value]
+    return value
+
+
+def problem_digest(problem: Problem) -> str:
+    """SHA-256 (hex) of the problem's canonical content (see the module docstring)."""
+    content = dataclasses.asdict(problem)
+    content.pop("title", None)
+    content.pop("source", None)
+    for section, keys in _DIGEST_OMIT_AT_DEFAULT.items():  # digests of older files still hold
+        values = content.get(section)
+        if isinstance(values, dict):
+            for key, default in keys.items():
+                if values.get(key) == default:
+                    values.pop(key)
+    text = json.dumps(_canonical(content), sort_keys=True, separators=(",", ":"),
+                      allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()

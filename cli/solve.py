@@ -39,6 +39,13 @@ def _print_tables(data: dict) -> None:
     head.add_row("alpha", f"[{fmt(problem['alpha_min'])}, {fmt(problem['alpha_max'])}] "
                  + problem.get("alpha_unit", "u*s/rad"))
     head.add_row("|d| <= D", fmt(problem["disturbance_max"], 4, u_unit))
+    if problem.get("coulomb_max"):
+        head.add_row("dry friction f_c", f"[{fmt(problem['coulomb_min'])}, "
+                     f"{fmt(problem['coulomb_max'])}] {u_unit}, opposes the motion")
+    if problem.get("constant_load_min") or problem.get("constant_load_max"):
+        head.add_row("constant load L", f"[{fmt(problem['constant_load_min'])}, "
+                     f"{fmt(problem['constant_load_max'])}] {u_unit}, > 0 resists the + direction"
+                     + (" (gravity)" if problem.get("axis_parts") else ""))
     parts = problem.get("axis_parts")
     if parts:  # the box was derived from [axis]: show where it came from
         def span(low: str, high: str) -> str:
@@ -252,8 +259,13 @@ def solve(
     if export is not None and report.status == "optimal":
         from ballscrew_opt.plan_io import export_plan
 
-        plan = report.plan.trajectory if report.plan is not None else None
-        written = export_plan(problem, export, force=force, trajectory=plan, option="--export")
+        if report.plan is not None:
+            plan = report.plan.trajectory
+        else:  # the plan simulate --trajectory time-optimal follows
+            from ballscrew_opt.solving import time_optimal_plan
+
+            plan = time_optimal_plan(problem).require().trajectory
+        written = export_plan(problem, export, plan, force=force, option="--export")
         typer.echo(f"wrote {written}", err=True)
     if report.infeasible_reason is not None:
         raise InfeasibleError(report.infeasible_reason)

@@ -42,8 +42,9 @@ def jerk_problem():
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory, paper_problem):
     folder = tmp_path_factory.mktemp("plans")
-    csv_path = export_plan(paper_problem, folder / "plan.csv")
-    json_path = export_plan(paper_problem, folder / "plan.json")
+    plan = solve_exact(paper_problem).trajectory
+    csv_path = export_plan(paper_problem, folder / "plan.csv", plan)
+    json_path = export_plan(paper_problem, folder / "plan.json", plan)
     return csv_path, json_path
 
 
@@ -115,12 +116,12 @@ def test_export_refuses_to_overwrite_without_force(tmp_path, paper_problem):
     path = tmp_path / "plan.csv"
     path.write_text("keep me", encoding="utf-8")
     with pytest.raises(SpecError, match="exists; pass --force"):
-        export_plan(paper_problem, path)
+        export_plan(paper_problem, path, solve_exact(paper_problem).trajectory)
     assert path.read_text(encoding="utf-8") == "keep me"
-    export_plan(paper_problem, path, force=True)
+    export_plan(paper_problem, path, solve_exact(paper_problem).trajectory, force=True)
     assert path.read_text(encoding="utf-8").startswith(HEADER)
     with pytest.raises(SpecError, match=r"must end in \.csv or \.json"):
-        export_plan(paper_problem, tmp_path / "plan.txt")
+        export_plan(paper_problem, tmp_path / "plan.txt", solve_exact(paper_problem).trajectory)
 
 
 # --- the problem digest ----------------------------------------------------------
@@ -209,7 +210,8 @@ def test_jerk_limited_problem_plans_and_exports_the_casadi_plan(tmp_path, jerk_p
     assert plan.duration_s == pytest.approx(reference.t_f_s, rel=1e-9)
     assert plan.duration_s > solve_exact(jerk_problem).t_f_s  # the limit costs time
     assert time_optimal_plan(jerk_problem) is time_optimal_plan(jerk_problem)  # cached
-    path = export_plan(jerk_problem, tmp_path / "jerk.csv")
+    path = export_plan(jerk_problem, tmp_path / "jerk.csv",
+                       time_optimal_plan(jerk_problem).require().trajectory)
     data = np.genfromtxt(path, delimiter=",", names=True)
     limit = jerk_problem.limits.jerk_max_rad_s3
     # IPOPT holds the bound to its relative bound_relax_factor (1e-8); 1e-7 leaves room.

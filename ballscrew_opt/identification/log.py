@@ -10,7 +10,7 @@ A log has one row per controller sample k = 0 ... N-1, with the columns
   and the D/A), input units.
 
 Comment lines (``#``) before the column names hold ``key = value`` pairs:
-``problem_digest`` (:func:`ballscrew_opt.plan_io.problem_digest` of the problem
+``problem_digest`` (:func:`ballscrew_opt.problem_io.problem_digest` of the problem
 the move ran on), ``sample_time_s``, ``encoder_counts_per_rev`` and ``plant``
 (which plant moved, free text). :func:`read_log` checks a log against a problem
 and refuses a malformed one with one line naming the row and the rule.
@@ -158,8 +158,7 @@ def read_log(path: str | Path, problem: Problem) -> MoveLog:
     an error: a log of the axis can be read against a tightened copy of its
     problem file.
     """
-    from ballscrew_opt.plan_io import problem_digest
-    from ballscrew_opt.problem_io import read_text_file
+    from ballscrew_opt.problem_io import problem_digest, read_text_file
 
     file = str(path)
     text = read_text_file(path, "move log", MAX_LOG_BYTES)
