@@ -179,3 +179,56 @@ def test_a_load_of_unknown_sign_is_refused(paper_problem):
 
     with pytest.raises(SpecError, match="constant_load_min.*one sign"):
         vary(paper_problem, plant={"constant_load_min": -0.1, "constant_load_max": 0.1})
+
+
+
+def _vertical(changes=None):
+    """problems/vertical_z_axis.toml with {(section, key): value} changed (None: removed)."""
+    import tomllib
+
+    from ballscrew_opt.problem_io import problem_from_dict
+    from tests.conftest import ROOT
+
+    raw = tomllib.loads((ROOT / "problems" / "vertical_z_axis.toml").read_text("utf-8"))
+    for (section, key), value in (changes or {}).items():
+        if value is None:
+            raw[section].pop(key, None)
+        else:
+            raw[section][key] = value
+    return problem_from_dict(raw)
+
+
+def test_vertical_axis_file_up_down_and_flat():
+    up = solve_exact(_vertical()).t_f_s
+    down = solve_exact(_vertical({("move", "distance_m"): -0.1})).t_f_s
+    flat = solve_exact(_vertical({("axis", "incline_deg"): 0.0})).t_f_s
+    assert up > flat  # lifting is slower than moving flat
+    assert abs(up - down) > 1e-5 * up  # up and down are different problems
+    # the derived load is gravity through the screw, by hand: 6-9 kg at 90 degrees
+    p = _vertical().plant
+    g, lead, eta = 9.80665, 0.010, 0.9
+    assert p.constant_load_max == pytest.approx(9.0 * g * lead / (2 * math.pi * eta * 0.95),
+                                                rel=1e-12)
+    assert p.constant_load_min == pytest.approx(eta * 6.0 * g * lead / (2 * math.pi * 1.05),
+                                                rel=1e-12)
+
+
+@pytest.mark.parametrize("distance_m", [0.1, -0.1], ids=["up", "down"])
+def test_feedforward_at_cruise_includes_gravity_by_hand(distance_m):
+    from ballscrew_opt.plan_io import plan_table
+
+    # one mass and one gain: the nominal load is m g l / (2 pi eta) lifting, eta m g l / 2 pi
+    # lowering, exactly
+    problem = _vertical({("axis", "load_mass_min_kg"): 8.0, ("axis", "load_mass_max_kg"): 8.0,
+                         ("axis", "torque_gain_tolerance"): 0.0,
+                         ("move", "distance_m"): distance_m})
+    table = plan_table(problem, solve_exact(problem).trajectory)
+    a, v = table["acceleration_rad_s2"], table["velocity_rad_s"]
+    cruise = (np.abs(a) < 1e-9) & (np.abs(v) > 0)
+    assert np.any(cruise)
+    weight_torque = 8.0 * 9.80665 * 0.010 / (2 * math.pi)
+    gravity = weight_torque / 0.9 if distance_m > 0 else 0.9 * weight_torque
+    by_hand = problem.plant.alpha_nominal * v[cruise] + gravity  # [axis]: no dry friction
+    # 1e-12 relative: sums of a few terms of 0.1 N m
+    np.testing.assert_allclose(table["u_feedforward"][cruise], by_hand, rtol=1e-12)
+    assert gravity > 0.1  # about 0.139 N m lifting, 0.112 N m lowering
