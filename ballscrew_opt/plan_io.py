@@ -45,7 +45,7 @@ import numpy as np
 from ballscrew_opt.axis import feedforward_load
 from ballscrew_opt.envelope import Envelope, nominal_input
 from ballscrew_opt.errors import SolverError, SpecError
-from ballscrew_opt.problem_io import problem_digest
+from ballscrew_opt.problem_io import problem_digest, read_text_file
 from ballscrew_opt.spec import Problem
 from ballscrew_opt.trajectory import (
     PiecewiseConstantAcceleration,
@@ -73,6 +73,9 @@ REQUIRED_COLUMNS = COLUMNS[:4]
 #: round-off of bsopt's own plans (< 1e-9 r) and below one encoder count of any
 #: real axis (1/1000 rev of a 20 pi rad move is 1e-4 r).
 BOUNDARY_RTOL = 1e-6
+#: Largest plan file read, bytes (64 MiB: a table of the 8 columns at 1 kHz for about
+#: six minutes; read_plan's memory stays a few times this).
+MAX_PLAN_FILE_BYTES = 64 << 20
 #: Columns must agree: at every row, the position must equal the first row's
 #: plus the integral of the velocity (corrected trapezoid, exact for cubic
 #: velocities) within CONSISTENCY_RTOL of |r|, and the velocity the first
@@ -318,43 +321,58 @@ def _number(text: str, row: int, name: str) -> float:
         value = float(text)
     except (TypeError, ValueError):
         raise SpecError(f"row {row}: {name} ({text!r}) must be a number") from None
+    if not math.isfinite(value):
+        raise SpecError(f"row {row}: {name} ({text!r}) must be a finite number")
     return value
 
 
-def _read_csv(file: Path) -> dict[str, list[Any]]:
+def _json_integer(text: str) -> float:
+    """A JSON integer as a float; one past any finite double is refused by its length."""
+    if len(text.lstrip("-")) > 309:
+        raise SpecError(f"an integer of {len(text.lstrip('-'))} digits is not a finite number")
+    return float(text)
+
+
+def _read_csv(text: str) -> dict[str, list[Any]]:
+    """Columns of a CSV plan, each cell already a float (a bad cell names its row)."""
+    reader = csv.reader(io.StringIO(text))
+    header: list[str] | None = None
+    columns: dict[str, list[Any]] = {}
+    index = 0
     try:
-        text = file.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise SpecError("plan file does not exist") from None
-    except IsADirectoryError:
-        raise SpecError("is a directory, not a plan file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"cannot be read ({exc})") from None
-    rows = [row for row in csv.reader(io.StringIO(text)) if any(cell.strip() for cell in row)]
-    if not rows:
+        for row in reader:
+            if not any(cell.strip() for cell in row):
+                continue
+            if header is None:
+                header = [cell.strip() for cell in row]
+                _check_header(header)
+                columns = {name: [] for name in header}
+                continue
+            index += 1
+            if len(row) != len(header):
+                raise SpecError(f"row {index}: has {len(row)} values; the header has "
+                                f"{len(header)}")
+            for name, cell in zip(header, row, strict=True):
+                columns[name].append(_number(cell.strip(), index, name))
+    except csv.Error as exc:  # a field over the csv module's limit, a NUL byte, ...
+        raise SpecError(f"row {index + 1}: not a CSV row ({exc})") from None
+    if header is None:
         raise SpecError("is empty; the first line must be the header "
                         + ",".join(REQUIRED_COLUMNS) + ", ...")
-    header = [cell.strip() for cell in rows[0]]
-    _check_header(header)
-    columns: dict[str, list[Any]] = {name: [] for name in header}
-    for index, row in enumerate(rows[1:], start=1):
-        if len(row) != len(header):
-            raise SpecError(f"row {index}: has {len(row)} values; the header has {len(header)}")
-        for name, cell in zip(header, row, strict=True):
-            columns[name].append(cell.strip())
     return columns
 
 
-def _read_json(file: Path) -> dict[str, list[Any]]:
+def _read_json(text: str) -> dict[str, list[Any]]:
     try:
-        document = json.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SpecError("plan file does not exist") from None
-    except IsADirectoryError:
-        raise SpecError("is a directory, not a plan file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"cannot be read ({exc})") from None
+        # integers as floats: a 5000-digit integer is a number too large, not a crash
+        document = json.loads(text, parse_int=_json_integer)
+    except SpecError:
+        raise
     except json.JSONDecodeError as exc:
+        raise SpecError(f"not valid JSON ({exc})") from None
+    except RecursionError:
+        raise SpecError("not a plan: JSON nested too deeply") from None
+    except ValueError as exc:
         raise SpecError(f"not valid JSON ({exc})") from None
     columns = document.get("columns") if isinstance(document, dict) else None
     if not isinstance(columns, dict):
@@ -481,13 +499,13 @@ def read_plan(path: str | Path, problem: Problem | None = None) -> SampledTrajec
     """
     file = Path(path)
     suffix = file.suffix.lower()
+    if suffix not in (".csv", ".json"):
+        raise SpecError(f"plan file {str(file)!r}: must end in .csv or .json")
+    # a regular file of bounded size, read without blocking (problem_io's one guarded path)
+    text = read_text_file(file, "plan file", MAX_PLAN_FILE_BYTES)
     try:
-        if suffix == ".csv":
-            raw = _read_csv(file)
-        elif suffix == ".json":
-            raw = _read_json(file)
-        else:
-            raise SpecError("must end in .csv or .json")
+        raw = _read_csv(text) if suffix == ".csv" else _read_json(text)
+        del text
         columns = _to_arrays(raw)
         r = problem.move.distance_rad if problem is not None else None
         check_table(columns, r)

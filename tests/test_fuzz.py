@@ -316,6 +316,48 @@ def test_hostile_files_are_one_line_exit_2(tmp_path, reader):
         assert not out.exists()
 
 
+def _hostile_plans(tmp_path: Path) -> dict[str, Path]:
+    """Plan files a reader must refuse in one line (issue 19, item 2)."""
+    header = "t_s,position_rad,velocity_rad_s,acceleration_rad_s2\n"
+    files = {}
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    files["FIFO"] = fifo
+    zero = tmp_path / "zero.csv"
+    zero.symlink_to("/dev/zero")
+    files["link to /dev/zero"] = zero
+    big = tmp_path / "big.csv"
+    with open(big, "wb") as stream:
+        stream.truncate((64 << 20) + 1)  # sparse, one byte over the 64 MiB limit
+    files["over 64 MiB"] = big
+    digits = tmp_path / "digits.json"
+    digits.write_text('{"columns": {"t_s": [0, 1' + "0" * 5000 + '], "position_rad": [0, 1], '
+                      '"velocity_rad_s": [0, 0], "acceleration_rad_s2": [0, 0]}}')
+    files["5000-digit integer"] = digits
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100000 + "]" * 100000)
+    files["JSON 100000 deep"] = deep
+    field = tmp_path / "field.csv"
+    field.write_text(header + "1" * 200000 + ",0,0,0\n")
+    files["CSV field over the csv limit"] = field
+    junk = tmp_path / "junk.csv"
+    junk.write_text(header + "x,1,2,3\n" * 1000)
+    files["junk rows"] = junk
+    nul = tmp_path / "nul.csv"
+    nul.write_bytes(header.encode() + b"0,0\x00,0,0\n")
+    files["NUL byte"] = nul
+    return files
+
+
+def test_hostile_plan_files_are_one_line_exit_2(tmp_path):
+    for name, file in _hostile_plans(tmp_path).items():
+        args = ["simulate", "--trajectory", str(file), "--plants", "nominal"]
+        result = _invoke(args)
+        check_contract(result, args)
+        assert result.exit_code == 2, (name, result.stderr)
+        assert "plan file" in result.stderr, (name, result.stderr)
+
+
 def test_a_utf8_bom_is_accepted(tmp_path):
     path = tmp_path / "bom.toml"
     path.write_bytes(b"\xef\xbb\xbf" + PAPER.read_bytes())
