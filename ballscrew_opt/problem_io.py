@@ -386,6 +386,7 @@ def read_toml(path: str | Path, kind: str = "problem file") -> dict[str, Any]:
     """
     file = Path(path)
     text = read_text_file(file, kind, MAX_SPEC_FILE_BYTES)
+    _check_key_depth(file, text)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -394,7 +395,39 @@ def read_toml(path: str | Path, kind: str = "problem file") -> dict[str, Any]:
         raise SpecError(f"{file}: not valid TOML for bsopt (arrays or tables nested too "
                         "deeply)") from None
     except (ValueError, MemoryError) as exc:
-        raise SpecError(f"{file}: not valid TOML ({' '.join(str(exc).split())})") from None
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise SpecError(f"{file}: not valid TOML ({reason})") from None
+
+
+#: Deepest dotted key or table header read (``a.b.c = 1`` is 3). bsopt's own keys
+#: are at most 3 deep; tomllib's time and memory grow with the square of the depth
+#: (a 200 KB key of 100,000 parts took 4 GB in 32 s), so the text is checked first.
+MAX_KEY_DEPTH = 64
+
+
+def _check_key_depth(file: Path, text: str) -> None:
+    """SpecError when a key or table header has more than MAX_KEY_DEPTH dotted parts."""
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.lstrip()
+        if stripped.count(".") <= MAX_KEY_DEPTH or stripped.startswith("#"):
+            continue  # cheap: most lines have few dots
+        if stripped.startswith("["):
+            key = stripped.lstrip("[").split("]", 1)[0]
+        elif "=" in stripped:
+            key = stripped.split("=", 1)[0]
+        else:
+            continue
+        depth, quote = 1, ""
+        for char in key:
+            if quote:
+                quote = "" if char == quote else quote
+            elif char in "\"'":
+                quote = char
+            elif char == ".":
+                depth += 1
+        if depth > MAX_KEY_DEPTH:
+            raise SpecError(f"{file}: line {number}: a key of {depth} dotted parts; at most "
+                            f"{MAX_KEY_DEPTH} (bsopt's keys have at most 3)")
 
 
 def load_problem(path: str | Path | None = None) -> Problem:

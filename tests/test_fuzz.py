@@ -264,6 +264,9 @@ def _hostile_files(tmp_path: Path) -> dict[str, Path]:
     inline = tmp_path / "inline.toml"
     inline.write_text("a = " + "{b = " * 2000 + "1" + "}" * 2000 + "\n")
     files["inline tables 2000 deep"] = inline
+    dotted = tmp_path / "dotted.toml"
+    dotted.write_text("a" + ".a" * 100000 + " = 1\n")  # 200 KB: quadratic inside tomllib
+    files["dotted key 100000 deep"] = dotted
     big = tmp_path / "big.toml"
     with open(big, "wb") as stream:
         stream.truncate(2 << 20)  # sparse: 2 MiB of NUL bytes, over the 1 MiB limit
@@ -292,9 +295,9 @@ def _hostile_files(tmp_path: Path) -> dict[str, Path]:
     return files
 
 
-HOSTILE_NAMES = ["nested 3000 deep", "inline tables 2000 deep", "2 MiB", "5000-digit integer",
-                 "not UTF-8", "NUL byte", "empty", "FIFO", "/dev/zero", "directory", "missing",
-                 "dangling link"]
+HOSTILE_NAMES = ["nested 3000 deep", "inline tables 2000 deep", "dotted key 100000 deep",
+                 "2 MiB", "5000-digit integer", "not UTF-8", "NUL byte", "empty", "FIFO",
+                 "/dev/zero", "directory", "missing", "dangling link"]
 READERS = [["solve"], ["simulate"], ["table1"], ["size"], ["tune"],
            ["report", "-o", "{out}"], ["report", "--sizing", "{file}", "-o", "{out}"],
            ["size", "--catalogue", "{file}"]]
