@@ -1,12 +1,12 @@
-"""The fast batch simulator (issue 13): every path gives the same numbers, bit for bit.
+"""The fast batch simulator (issue 13): every path gives the same numbers.
 
-The paths: chunks of any size, the plain-Python path for 1-4 plants, the stock
-law in preallocated arrays against a law called as a Python method, and metrics
-reduced block by block against the whole-history metrics. "Same" is exact
-equality (NaN equal to NaN): each path performs the same floating-point
-operations in the same order for every plant, and a sliding-mode loop would
-turn any difference of one ulp into 1e-12 ... 1e-9 within a second
-(tests/test_simulation_pinned.py pins the values themselves).
+Chunks of any size, threads, kept histories and block-by-block metrics run the
+same code on the same plants, so they are compared exactly (NaN equal to NaN):
+a difference there is a bookkeeping bug, not rounding. The plain-Python path for
+1-4 plants and the law called as a Python method evaluate the one law on
+another backend (floats, or the generic path), so they are compared with the
+tolerances of tests/test_simulation_pinned.py: inputs to 1e-9 relative,
+positions to 1e-9 rad, settling and arrival to one sample.
 """
 
 from __future__ import annotations
@@ -58,6 +58,27 @@ def _assert_same_metrics(m1, m2):
         assert _same(getattr(m1, name), getattr(m2, name)), name
 
 
+def _assert_close_histories(a, b, label=""):
+    """Histories of one law on two backends (see the module docstring)."""
+    for name in ("theta_rad", "theta_dot_rad_s", "sliding_rad_s"):
+        np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-9, err_msg=(label, name))
+    for name in ("u_requested", "u_applied"):
+        np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-12,
+                                   err_msg=(label, name))
+
+
+def _assert_close_metrics(m1, m2, ts, label=""):
+    for name in ("arrival_time_s", "settling_time_s"):
+        np.testing.assert_allclose(getattr(m1, name), getattr(m2, name), rtol=0,
+                                   atol=ts * (1 + 1e-9), err_msg=(label, name))
+    for name in ("overshoot_rad", "final_error_rad"):
+        np.testing.assert_allclose(getattr(m1, name), getattr(m2, name), rtol=0, atol=1e-9,
+                                   err_msg=(label, name))
+    for name in ("max_abs_u_requested", "max_abs_u_applied", "total_variation_u"):
+        np.testing.assert_allclose(getattr(m1, name), getattr(m2, name), rtol=1e-9,
+                                   err_msg=(label, name))
+
+
 class PythonLaw(SlidingModeController):
     """The stock law, but called as a Python method (the simulator's generic path)."""
 
@@ -98,24 +119,19 @@ def test_one_to_four_plants_in_python_equal_the_batch_path(problem, tol):
                          ["coulomb", "sinusoid", "constant", "none", "coulomb", "none",
                           "sinusoid"], [d, d, -d, 0, 0.5 * d, 0, 0.2 * d],
                          [5, 11, 5, 5, 5, 5, 3], [0, 0.3, 0, 0, 0, 0, 1.0])
+    ts = problem.controller.sample_time_s
     for law in (ImprovedGSMC.from_problem(problem, closed_form_arrival(problem).trajectory()),
                 ConventionalSMC.from_problem(problem)):
         together = simulate(law, plants, options, tol, history="all")
         for index in ([0], [1, 2], [0, 3, 6], [1, 2, 4, 5]):
             alone = simulate(law, plants.subset(index), options, tol, history="all")
-            for name in HISTORIES:
-                assert _same(getattr(alone.history, name),
-                             getattr(together.history, name)[:, index]), (index, name)
-            for name in METRICS:
-                if name == "total_variation_u" and len(index) == 1:
-                    # numpy sums one plant's (N, 1) history pairwise and several plants'
-                    # row by row, before issue 13 too: equal to 1e-15, not bit for bit
-                    np.testing.assert_allclose(alone.metrics.total_variation_u,
-                                               together.metrics.total_variation_u[index],
-                                               rtol=1e-14)
-                    continue
-                assert _same(getattr(alone.metrics, name),
-                             getattr(together.metrics, name)[index]), (index, name)
+            _assert_close_histories(
+                {name: getattr(alone.history, name) for name in HISTORIES},
+                {name: getattr(together.history, name)[:, index] for name in HISTORIES},
+                index)
+            picked = dataclasses.replace(together.metrics, **{
+                name: getattr(together.metrics, name)[index] for name in METRICS})
+            _assert_close_metrics(alone.metrics, picked, ts, index)
 
 
 @pytest.mark.parametrize("n", [1, 30])
@@ -128,9 +144,9 @@ def test_stock_law_in_arrays_equals_the_law_called_as_a_method(problem, tol, n):
     options = SimulationOptions(0.3)
     a = simulate(stock, plants, options, tol, history="all")
     b = simulate(generic, plants, options, tol, history="all")
-    for name in HISTORIES:
-        assert _same(getattr(a.history, name), getattr(b.history, name)), name
-    _assert_same_metrics(a.metrics, b.metrics)
+    _assert_close_histories({name: getattr(a.history, name) for name in HISTORIES},
+                            {name: getattr(b.history, name) for name in HISTORIES})
+    _assert_close_metrics(a.metrics, b.metrics, problem.controller.sample_time_s)
 
 
 def test_history_of_a_few_plants_is_their_columns_of_the_whole(problem, law, tol):

@@ -1,18 +1,29 @@
-"""The simulator's numbers, pinned before the speed-up of issue 13 (to 1e-12).
+"""The simulator's numbers, pinned, compared with tolerances set by the physics.
 
-``tests/data/simulation_pinned.json`` was written by this module's ``__main__``
-with the simulator of commit 6cb4841 (plain RK4 on every plant, histories kept,
-metrics from the histories), before any change for speed. The references the
-controllers follow are stored with them, sampled on the simulation grid
-(``simulation_pinned_references.npz``): a sliding-mode loop carries a change of
-1e-13 s in a plan (a planner's own tolerance) into metric changes of 1e-11, so
-the pins test the simulator, not the planners. Every case below is
-run again with today's code and every metric must agree to 1e-12 (relative, and
-1e-12 absolute for values near zero such as a final error of 1e-6 rad): the
-faster code is the same arithmetic up to the order of floating-point operations,
-which moves a result by ~1e-15, far inside that tolerance, while a real change
-(a different RK4 node, a disturbance evaluated at the wrong time, a sample lost
-at a chunk boundary, a different random stream) moves it by 1e-6 or more.
+``tests/data/simulation_pinned.json`` holds the metrics of the cases below and
+of Table 1, written by this module's ``__main__`` (first with the simulator of
+commit 6cb4841; regenerated once when the five copies of the sliding-mode law
+became one, issue 17, which moved the metrics by at most 3e-10 relative on the
+stable cases). The references the controllers follow are stored with them,
+sampled on the simulation grid (``simulation_pinned_references.npz``), so the
+pins test the simulator and the law, not the planners.
+
+The pins do not freeze the order of floating-point operations. Each metric is
+compared with the tolerance a real change would exceed and a reordering of the
+same arithmetic would not:
+
+* arrival and settling times to one sample T_s (the metrics are sample instants:
+  a rounding change can move a crossing of the band by at most one sample);
+* inputs (largest |u| requested and applied, total variation) to 1e-9 relative
+  (a reordering moves them by ~1e-15 ... 1e-11; a wrong term by 1e-3 or more);
+* overshoot and final error to 1e-9 rad absolute (an encoder count is 6.3e-3 rad);
+* the saturated fraction to one sample (1/N).
+
+One case is chaotic: with a 0.05 V margin plan and phi = 0.5 rad/s the sampled
+loop inside the boundary layer amplifies a difference of 1e-15 by about 2 per
+sample (measured: 1e-15 at the first sample, 1e-6 by the 40th), so changing eta
+by 1e-15 relative moves single plants' settling by up to 0.026 s and the worst
+by 0.016 s. For it the statistics are pinned instead (:data:`CHAOTIC`).
 
 Regenerate (only on purpose, saying why in the commit):
 ``.venv/bin/python tests/test_simulation_pinned.py --write``.
@@ -48,8 +59,17 @@ METRICS = (
     "arrival_time_s", "settling_time_s", "overshoot_rad", "final_error_rad",
     "max_abs_u_requested", "max_abs_u_applied", "saturated_fraction", "total_variation_u",
 )
-#: Relative and absolute tolerance of the comparison (see the module docstring).
-RTOL = ATOL = 1e-12
+#: Tolerances of the comparison (see the module docstring).
+INPUT_RTOL = 1e-9
+POSITION_ATOL_RAD = 1e-9
+#: The chaotic case and the tolerances of its statistics: worst settling within
+#: 0.03 s (twice the spread measured under 1e-15 changes of eta), median settling
+#: within one sample, largest |u| requested within 0.2 % and the median total
+#: variation within 2 % (measured spreads 0.1 % and 0.7 %).
+CHAOTIC = "monte carlo 200 seed 2, time-optimal, eta 0.05, phi 0.5, 1.5 s"
+CHAOTIC_WORST_SETTLING_S = 0.03
+CHAOTIC_U_RTOL = 2e-3
+CHAOTIC_TV_RTOL = 2e-2
 
 
 def _paper(problem):
@@ -216,13 +236,47 @@ def test_every_case_is_pinned(pinned, cases):
     assert set(pinned["cases"]) == set(cases)
 
 
-@pytest.mark.parametrize("name", sorted(_cases(load_problem())))
-def test_metrics_equal_the_pinned_values(name, pinned, cases, tables):
+def _sample_time(name, cases) -> float:
+    return cases[name][0].sample_time_s
+
+
+def _compare(got: dict, want: dict, ts: float, n_samples: int, label: str) -> None:
+    for metric in ("arrival_time_s", "settling_time_s"):
+        np.testing.assert_allclose(got[metric], _decode(want[metric]), rtol=0,
+                                   atol=ts * (1 + 1e-9), err_msg=f"{label}: {metric}")
+    for metric in ("max_abs_u_requested", "max_abs_u_applied", "total_variation_u"):
+        np.testing.assert_allclose(got[metric], _decode(want[metric]), rtol=INPUT_RTOL,
+                                   atol=0, err_msg=f"{label}: {metric}")
+    for metric in ("overshoot_rad", "final_error_rad"):
+        np.testing.assert_allclose(got[metric], _decode(want[metric]), rtol=0,
+                                   atol=POSITION_ATOL_RAD, err_msg=f"{label}: {metric}")
+    np.testing.assert_allclose(got["saturated_fraction"], _decode(want["saturated_fraction"]),
+                               rtol=0, atol=(1 + 1e-9) / n_samples,
+                               err_msg=f"{label}: saturated_fraction")
+
+
+@pytest.mark.parametrize("name", sorted(set(_cases(load_problem())) - {CHAOTIC}))
+def test_metrics_agree_with_the_pinned_values(name, pinned, cases, tables):
     got = _measure(cases[name], tables[name])
-    want = pinned["cases"][name]
-    for metric in METRICS:
-        np.testing.assert_allclose(got[metric], _decode(want[metric]), rtol=RTOL, atol=ATOL,
-                                   err_msg=f"{name}: {metric}")
+    controller, _, options, _ = cases[name]
+    ts = controller.sample_time_s
+    _compare(got, pinned["cases"][name], ts, options.n_samples(ts), name)
+
+
+def test_chaotic_case_agrees_in_its_statistics(pinned, cases, tables):
+    got = _measure(cases[CHAOTIC], tables[CHAOTIC])
+    want = {k: _decode(v) for k, v in pinned["cases"][CHAOTIC].items()}
+    ts = cases[CHAOTIC][0].sample_time_s
+    settle = np.asarray(got["settling_time_s"])
+    assert not np.isnan(settle).any() and not np.isnan(want["settling_time_s"]).any()
+    assert abs(settle.max() - want["settling_time_s"].max()) <= CHAOTIC_WORST_SETTLING_S
+    assert abs(np.median(settle) - np.median(want["settling_time_s"])) <= ts * (1 + 1e-9)
+    assert max(got["max_abs_u_requested"]) == pytest.approx(
+        want["max_abs_u_requested"].max(), rel=CHAOTIC_U_RTOL)
+    assert np.median(got["total_variation_u"]) == pytest.approx(
+        np.median(want["total_variation_u"]), rel=CHAOTIC_TV_RTOL)
+    # saturation keeps the applied input at the limits whatever the chattering
+    assert max(got["max_abs_u_applied"]) <= 5.0
 
 
 def _table1_numbers() -> list[dict]:
@@ -233,7 +287,8 @@ def _table1_numbers() -> list[dict]:
             for row in rows]
 
 
-def test_table1_equals_the_pinned_values(pinned):
+def test_table1_agrees_with_the_pinned_values(pinned):
+    ts = load_problem().controller.sample_time_s
     got = _table1_numbers()
     assert len(got) == len(pinned["table1"])
     for row, want in zip(got, pinned["table1"], strict=True):
@@ -241,14 +296,23 @@ def test_table1_equals_the_pinned_values(pinned):
         for key, value in want.items():
             if isinstance(value, str):
                 assert row[key] == value, (want, key)
+            elif key in ("t_f_s", "settling_time_s") and row["method"].startswith("Simulation"):
+                assert abs(row[key] - value) <= ts * (1 + 1e-9), (want, key)
             else:
-                assert row[key] == pytest.approx(value, rel=RTOL, abs=ATOL), (want, key)
+                assert row[key] == pytest.approx(value, rel=INPUT_RTOL, abs=1e-12), (want, key)
 
 
 def _write() -> None:  # pragma: no cover - run by hand, see the docstring
     cases = _cases(load_problem())
-    out = {"note": __doc__.splitlines()[0], "rtol": RTOL, "atol": ATOL, "cases": {}}
-    tables = {name: _tabulate(case[0], case[2]) for name, case in cases.items()}
+    out = {"note": __doc__.splitlines()[0], "cases": {}}
+    # the stored references are kept (the pins test the simulator, not today's planners);
+    # only a new case is tabulated
+    stored = {}
+    if REFERENCES.exists():
+        with np.load(REFERENCES) as data:
+            stored = _unflatten(dict(data))
+    tables = {name: stored.get(name) or _tabulate(case[0], case[2])
+              for name, case in cases.items()}
     for name, case in cases.items():
         out["cases"][name] = {k: _encode(v) for k, v in _measure(case, tables[name]).items()}
     np.savez_compressed(REFERENCES, **_flatten(tables))

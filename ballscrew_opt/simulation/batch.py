@@ -8,24 +8,29 @@ For samples k = 0, 1, ..., N-1 at t_k = k Ts (Ts = ``controller.sample_time_s``)
 2. request u_k = law(t_k, theta, theta') for all plants at once, clip it to the
    limits when the controller saturates, optionally round it to the D/A's
    2^bits levels over [u_min, u_max];
-3. hold u_k and integrate beta theta'' + alpha theta' = u_k + d(t, theta') over
-   [t_k, t_k + Ts] by classical RK4 with ``substeps`` equal steps.
+3. hold u_k and integrate beta theta'' + alpha theta' + f_c tanh(theta'/v_s) + L
+   = u_k + d(t) over [t_k, t_k + Ts] by classical RK4 with ``substeps`` equal
+   steps (:func:`~ballscrew_opt.simulation.plant.acceleration`, the one
+   right-hand side; L is each plant's constant load, held with d's constant part).
 
-How it is made fast (issue 13) without changing a number
----------------------------------------------------------
-The closed loop with sgn switching carries a rounding difference of one unit in
-the last place into metric differences of 1e-12 ... 1e-9 (and, with a boundary
-layer on light plants, into different chattering altogether), so every
-floating-point operation of the original simulator is kept, in its order, for
-every plant. What changed is what is *not* computed:
+The controller is anything that meets the contract of
+:mod:`ballscrew_opt.control.sliding`. A stock
+:class:`~ballscrew_opt.control.sliding.SlidingModeController` (whatever its
+parameters, per plant or not, with dry friction, a torque-speed curve or a
+constant load) is evaluated through its :meth:`bind` (the one law, parameters
+gathered once per chunk; Python floats for one to four plants); any other
+controller through its ``law`` and ``limit`` on all plants at once, in order.
+
+How it is made fast (issue 13)
+------------------------------
+What is *not* computed:
 
 * sin is evaluated only for the plants with a sinusoid, tanh only for those
   with Coulomb friction, random numbers are drawn only over the range of plants
   that need them (the stream stays the one of the original, position by
   position, through ``PCG64.advance``);
 * inside a chunk the plants are ordered sinusoid first and Coulomb next, so
-  these subsets are contiguous slices; every array is preallocated and every
-  ufunc writes into it (``out=``); theta and theta' are one (2, n) array so
+  these subsets are contiguous slices; theta and theta' are one (2, n) array so
   that the RK4 update is one call for both;
 * metrics are reduced block by block from a few hundred samples
   (:class:`~ballscrew_opt.simulation.metrics.MetricsAccumulator`), and
@@ -33,8 +38,13 @@ every plant. What changed is what is *not* computed:
   bounded whatever the plant count and the horizon, apart from O(n) metrics;
 * plants are simulated in chunks of at most ``chunk_plants``;
 * one to four plants under a stock controller run in plain Python floats
-  (numpy's per-call overhead exceeds the work), with numpy's own tanh and sin
-  so that the numbers are those of the batch path (tested bit for bit).
+  (numpy's per-call overhead exceeds the work), with numpy's own tanh and sin.
+
+A sliding-mode loop with sgn switching carries a rounding difference of one
+unit in the last place into metric differences of 1e-12 ... 1e-9 (and, with a
+boundary layer on light plants, into different chattering altogether), so the
+paths are tested against each other and against pinned numbers with tolerances
+set by the physics (tests/test_simulation_pinned.py), not bit for bit.
 
 Entry points: :func:`simulate` (metrics of every plant, histories of some) and
 :func:`simulate_batch` (histories of every plant, as before).
@@ -52,7 +62,12 @@ import numpy as np
 from ballscrew_opt.control.sliding import SlidingModeController
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.metrics import MetricsAccumulator, RunMetrics, compute_metrics
-from ballscrew_opt.simulation.plant import COULOMB_VELOCITY_RAD_S, PlantSet
+from ballscrew_opt.simulation.plant import (
+    COULOMB_VELOCITY_RAD_S,
+    PlantSet,
+    acceleration,
+    friction_force,
+)
 
 #: Plants per chunk of the batch path. Measured on the 2-core benchmark machine
 #: (benchmarks/bench_simulation.py, ``--chunks``): larger chunks amortise numpy's
@@ -437,15 +452,13 @@ def simulate(
 
 # --- implementation ---------------------------------------------------------------------
 def _is_stock_law(controller) -> bool:
-    """True when the controller's law and limit are SlidingModeController's own (fast path)."""
+    """True when the controller's law and limit are SlidingModeController's own: the
+    simulator then evaluates them through :meth:`SlidingModeController.bind` (the
+    parameters gathered once per chunk, or Python floats for one plant)."""
     kind = type(controller)
     return (isinstance(controller, SlidingModeController)
             and kind.law is SlidingModeController.law
-            and kind.limit is SlidingModeController.limit
-            # dry-friction compensation and the torque-speed saturation (issue 10) run
-            # in the controller's own law (vectorised over the chunk's plants)
-            and not controller.plant.coulomb_max
-            and controller.torque_speed is None)
+            and kind.limit is SlidingModeController.limit)
 
 
 def _slice_or_index(index: np.ndarray):
@@ -567,8 +580,9 @@ class _Simulation:
         ts, subs = self.ts, opts.substeps
         h = ts / subs
         half_h, sixth_h = 0.5 * h, h / 6.0
-        f_tab, fd_tab = self.f_table.tolist(), self.f_dot_table.tolist()
-        law = _LawScalars(c)
+        per_plant = self.f_table.ndim == 2
+        if not per_plant:
+            f_tab, fd_tab = self.f_table.tolist(), self.f_dot_table.tolist()
         xi_all = None
         if self.rng is not None:
             xi_all = self.rng.uniform(-1.0, 1.0, (big_n, n))  # the batch's stream, row by row
@@ -582,14 +596,22 @@ class _Simulation:
         theta_h = np.empty((big_n + 1, n))
         omega_h = np.empty((big_n + 1, n))
         ureq_h, uapp_h, s_h = np.empty((big_n, n)), np.empty((big_n, n)), np.empty((big_n, n))
-        tanh, sin = np.tanh, np.sin
-        vs = COULOMB_VELOCITY_RAD_S
-        request, limit, u_min = law.request, law.limit, c.u_min
+        sin = np.sin
+
+        def tanh(x):  # numpy's, as the batch path's (math.tanh differs in the last bit)
+            return float(np.tanh(x))
+
+        u_min = c.u_min
         for i in range(n):
+            law = c.bind(i)  # the controller's law on Python floats for plant i
+            request, limit = law.request, law.limit
+            if per_plant:
+                f_tab, fd_tab = self.f_table[:, i].tolist(), self.f_dot_table[:, i].tolist()
             beta = float(plants.beta[i])
             alpha = float(plants.alpha[i])
             inv_beta = 1.0 / beta
-            const = float(plants.constant[i])
+            # d's constant part and the plant's constant load, both held: drive = u + d - L
+            const = float(plants.constant[i]) - float(plants.constant_load[i])
             amp = float(plants.sinusoid_amplitude[i])
             w2 = 2.0 * math.pi * float(plants.sinusoid_frequency_hz[i])
             phase = float(plants.sinusoid_phase_rad[i])
@@ -612,7 +634,7 @@ class _Simulation:
                 else:
                     meas, vel = th, om
                 u_req, s = request(f_tab[k], fd_tab[k], meas, vel)
-                u = limit(u_req)
+                u = limit(u_req, vel)
                 if dac_step is not None:
                     q = (u - u_min) / dac_step
                     # round() is np.round's round-half-even for a finite float
@@ -638,26 +660,18 @@ class _Simulation:
                         drive_mid, drive_end = u + d_mid, u + d_end
                     else:
                         drive_mid = drive_end = drive_start
-                    if coulomb:
-                        a1 = (drive_start + neg_coul * float(tanh(om / vs)) - alpha * om) \
-                            * inv_beta
-                        v2 = om + half_h * a1
-                        a2 = (drive_mid + neg_coul * float(tanh(v2 / vs)) - alpha * v2) \
-                            * inv_beta
-                        v3 = om + half_h * a2
-                        a3 = (drive_mid + neg_coul * float(tanh(v3 / vs)) - alpha * v3) \
-                            * inv_beta
-                        v4 = om + h * a3
-                        a4 = (drive_end + neg_coul * float(tanh(v4 / vs)) - alpha * v4) \
-                            * inv_beta
-                    else:
-                        a1 = (drive_start - alpha * om) * inv_beta
-                        v2 = om + half_h * a1
-                        a2 = (drive_mid - alpha * v2) * inv_beta
-                        v3 = om + half_h * a2
-                        a3 = (drive_mid - alpha * v3) * inv_beta
-                        v4 = om + h * a3
-                        a4 = (drive_end - alpha * v4) * inv_beta
+                    # RK4 on the one right-hand side (plant.acceleration)
+                    a1 = acceleration(drive_start, om, alpha, inv_beta,
+                                      friction_force(neg_coul, om, tanh) if coulomb else None)
+                    v2 = om + half_h * a1
+                    a2 = acceleration(drive_mid, v2, alpha, inv_beta,
+                                      friction_force(neg_coul, v2, tanh) if coulomb else None)
+                    v3 = om + half_h * a2
+                    a3 = acceleration(drive_mid, v3, alpha, inv_beta,
+                                      friction_force(neg_coul, v3, tanh) if coulomb else None)
+                    v4 = om + h * a3
+                    a4 = acceleration(drive_end, v4, alpha, inv_beta,
+                                      friction_force(neg_coul, v4, tanh) if coulomb else None)
                     th = th + sixth_h * (om + 2.0 * v2 + 2.0 * v3 + v4)
                     om = om + sixth_h * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
                 th_list.append(th)
@@ -680,43 +694,6 @@ class _Simulation:
             self.progress(big_n, big_n)
 
 
-class _LawScalars:
-    """SlidingModeController.law and .limit for one plant, in Python floats (same order)."""
-
-    def __init__(self, c: SlidingModeController) -> None:
-        p = c.plant
-        self.c, self.r = c.c_per_s, c.target_rad
-        self.bn, self.bh = p.beta_nominal, p.beta_halfwidth
-        self.an, self.ah = p.alpha_nominal, p.alpha_halfwidth
-        self.d = p.disturbance_max
-        self.eta, self.phi, self.kd = c.reaching_margin, c.boundary_layer_rad_s, c.linear_gain_kd
-        self.u_min, self.u_max, self.saturate = c.u_min, c.u_max, c.saturate
-
-    def request(self, f: float, f_dot: float, theta: float, theta_dot: float):
-        c = self.c
-        s = theta_dot + c * (theta - self.r) - f
-        w = f_dot - c * theta_dot
-        aw, av = abs(w), abs(theta_dot)
-        tau_h = self.bn * w + self.bh * aw + self.an * theta_dot + self.ah * av + self.d
-        tau_l = self.bn * w - self.bh * aw + self.an * theta_dot - self.ah * av - self.d
-        centre = 0.5 * (tau_h + tau_l)
-        gain = 0.5 * (tau_h - tau_l) + self.eta
-        if self.phi > 0:
-            x = s / self.phi
-            sw = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)  # NaN stays NaN
-        else:
-            sw = 1.0 if s > 0 else (-1.0 if s < 0 else (0.0 if s == 0 else s))
-        u = centre - gain * sw
-        if self.kd:
-            u = u - self.kd * s
-        return u, s
-
-    def limit(self, u: float) -> float:
-        if not self.saturate:
-            return u
-        return self.u_max if u > self.u_max else (self.u_min if u < self.u_min else u)
-
-
 class _Chunk:
     """Plants ``index`` of a simulation, simulated together over all samples."""
 
@@ -736,7 +713,8 @@ class _Chunk:
         pick = lambda a: np.ascontiguousarray(np.asarray(a)[self.index])  # noqa: E731
         self.beta, self.alpha = pick(p.beta), pick(p.alpha)
         self.inv_beta = 1.0 / self.beta
-        self.const = pick(p.constant)
+        # d's constant part less the plant's constant load: both held over every step
+        self.const = pick(p.constant) - pick(p.constant_load)
         self.amp, self.w2 = pick(p.sinusoid_amplitude), 2.0 * math.pi * pick(
             p.sinusoid_frequency_hz)
         self.phase = pick(p.sinusoid_phase_rad)
@@ -769,7 +747,7 @@ class _Chunk:
         block = max(1, min(BLOCK_SAMPLES, big_n))
         keep_hist = self.hist_cols.size > 0
         add, sub, mul, div, copyto = np.add, np.subtract, np.multiply, np.divide, np.copyto
-        # z = (w; theta'; theta): the law reads (w; theta') as one array, RK4 moves
+        # z = (spare; theta'; theta): the law reads theta' (z[1]), RK4 moves
         # x = (theta'; theta) as one array; stage i of RK4 is k[i] = (a_i; v_i).
         z = np.zeros((3, n))
         x, om, th = z[1:3], z[1], z[2]
@@ -780,7 +758,6 @@ class _Chunk:
         a3, v3 = k3
         a4, v4 = k4
         k_sum, k_tmp = np.empty((2, n)), np.empty((2, n))
-        tmp = np.empty(n)
         # block buffers: row 0 holds the last instant of the previous block
         th_blk = np.empty((block + 1, n))
         th_blk[0] = 0.0
@@ -815,21 +792,15 @@ class _Chunk:
         c_neg = self.neg_coul[c_lo:c_hi]
         c_v = (om[c_lo:c_hi], v2[c_lo:c_hi], v3[c_lo:c_hi], v4[c_lo:c_hi])
         alpha, inv_beta = self.alpha, self.inv_beta
-        vs = COULOMB_VELOCITY_RAD_S
-        tanh = np.tanh
 
         def stage(d, v, vc, a):
-            """a = (d + vp(v) - alpha v) / beta, the original's operations."""
-            mul(alpha, v, tmp)
+            """a = plant.acceleration(d, v, ...): the one right-hand side; the friction
+            (plant.friction_force) only on the chunk's Coulomb slice, exactly 0 elsewhere."""
             if coul_on:
-                div(vc, vs, vp_c)
-                tanh(vp_c, vp_c)
-                mul(c_neg, vp_c, vp_c)
-                add(d, vp, a)
-                sub(a, tmp, a)
+                vp_c[...] = friction_force(c_neg, vc)
+                copyto(a, acceleration(d, v, alpha, inv_beta, vp))
             else:
-                sub(d, tmp, a)
-            mul(a, inv_beta, a)
+                copyto(a, acceleration(d, v, alpha, inv_beta))
 
         # random stream: positions k * n_total + global index, as the original drew them
         rng = None
@@ -856,9 +827,12 @@ class _Chunk:
         dac_step = None
         if opts.dac_bits is not None:
             dac_step = (c.u_max - c.u_min) / (2.0 ** opts.dac_bits - 1.0)
-        law = _LawArrays(c, n) if sim.stock else None
+        law = c.bind(self.index) if sim.stock else None  # the controller's law, this chunk
         s_buf = np.empty(n)
         f_tab, fd_tab = sim.f_table, sim.f_dot_table
+        # a stock law with one reference per plant: the chunk's columns, in its order (a
+        # duck-typed law gets the table's rows as they are)
+        per_plant = law is not None and f_tab.ndim == 2
         every = sim.progress_every
         progress = sim.progress is not None
         last_tick = 0
@@ -866,6 +840,9 @@ class _Chunk:
 
         for k0 in range(0, big_n, block):
             m = min(block, big_n - k0)
+            if per_plant:
+                f_blk = f_tab[k0:k0 + m][:, self.index]
+                fd_blk = fd_tab[k0:k0 + m][:, self.index]
             if ns:  # sinusoid part of d at every RK4 node of the block's samples
                 t = np.arange(k0, k0 + m) * ts
                 t_nodes = t_blk[:m]
@@ -895,8 +872,13 @@ class _Chunk:
                     m_th = th
                 u_req, u_app = ureq_blk[jb], uapp_blk[jb]
                 if law is not None:
-                    law.request(f_tab[k], fd_tab[k], m_th, wv, u_req, s_buf)
-                    law.limit(u_req, u_app)
+                    if per_plant:
+                        u_k, s_k = law.request(f_blk[jb], fd_blk[jb], m_th, wv[1])
+                    else:
+                        u_k, s_k = law.request(f_tab[k], fd_tab[k], m_th, wv[1])
+                    copyto(u_req, u_k)
+                    copyto(s_buf, s_k)
+                    copyto(u_app, law.limit(u_req, wv[1]))
                 else:
                     self._generic_law(f_tab[k], fd_tab[k], m_th, wv[1], u_req, u_app, s_buf)
                 if dac_step is not None:
@@ -986,76 +968,3 @@ def _full_xi(chunk: _Chunk, xi: np.ndarray, n: int) -> np.ndarray:
     out = np.zeros(n)
     out[chunk.r_pos] = xi
     return out
-
-
-class _LawArrays:
-    """SlidingModeController.law and .limit into preallocated arrays (same operations).
-
-    w and theta' share one (2, n) array so that |w|, |theta'|, beta_hat w,
-    alpha_hat theta' and the four dbeta/dalpha terms take three calls; tau_h and
-    tau_l are the two rows of one array, built term by term in the order of
-    :meth:`Envelope.tau_high` and :meth:`Envelope.tau_low` (x - y is x + (-y)
-    exactly, so the signs ride in the coefficients).
-    """
-
-    def __init__(self, c: SlidingModeController, n: int) -> None:
-        p = c.plant
-        self.c, self.r = c.c_per_s, c.target_rad
-        self.eta, self.phi, self.kd = c.reaching_margin, c.boundary_layer_rad_s, c.linear_gain_kd
-        self.u_min, self.u_max, self.saturate = c.u_min, c.u_max, c.saturate
-        self.coef_p = np.array([[p.beta_nominal], [p.alpha_nominal]])
-        self.coef_q = np.array([[[p.beta_halfwidth], [p.alpha_halfwidth]],
-                                [[-p.beta_halfwidth], [-p.alpha_halfwidth]]])
-        self.coef_d = np.array([[p.disturbance_max], [-p.disturbance_max]])
-        self.abs_wv, self.p = np.empty((2, n)), np.empty((2, n))
-        self.q = np.empty((2, 2, n))
-        self.tau, self.cg, self.sw = np.empty((2, n)), np.empty((2, n)), np.empty(n)
-
-    def request(self, f, f_dot, theta, wv, u, s) -> None:
-        """u (requested) and s into the given arrays; ``wv[1]`` holds theta', w goes to wv[0]."""
-        c = self.c
-        add, sub, mul = np.add, np.subtract, np.multiply
-        theta_dot, w = wv[1], wv[0]
-        # s = theta' + c (theta - r) - f
-        sub(theta, self.r, s)
-        mul(c, s, s)
-        add(theta_dot, s, s)
-        sub(s, f, s)
-        # w = f' - c theta'
-        mul(c, theta_dot, w)
-        sub(f_dot, w, w)
-        # tau = (tau_h; tau_l) = (((bn w +- bh |w|) + an v) +- ah |v|) +- D
-        np.abs(wv, self.abs_wv)
-        p, q, tau = self.p, self.q, self.tau
-        mul(self.coef_p, wv, p)
-        mul(self.coef_q, self.abs_wv, q)
-        add(p[0], q[:, 0], tau)
-        add(tau, p[1], tau)
-        add(tau, q[:, 1], tau)
-        add(tau, self.coef_d, tau)
-        # centre = 0.5 (tau_h + tau_l), gain = 0.5 (tau_h - tau_l) + eta
-        cg = self.cg
-        add(tau[0], tau[1], cg[0])
-        sub(tau[0], tau[1], cg[1])
-        mul(0.5, cg, cg)
-        gain = cg[1]
-        add(gain, self.eta, gain)
-        sw = self.sw
-        if self.phi > 0:
-            np.divide(s, self.phi, sw)
-            np.maximum(sw, -1.0, out=sw)  # = np.clip(sw, -1, 1), without its Python wrapper
-            np.minimum(sw, 1.0, out=sw)
-        else:
-            np.sign(s, sw)
-        mul(gain, sw, gain)
-        sub(cg[0], gain, u)
-        if self.kd:
-            mul(self.kd, s, sw)
-            sub(u, sw, u)
-
-    def limit(self, u, out) -> None:
-        if self.saturate:  # = np.clip(u, u_min, u_max), NaN kept, without the wrapper
-            np.maximum(u, self.u_min, out=out)
-            np.minimum(out, self.u_max, out=out)
-        else:
-            np.copyto(out, u)

@@ -1,4 +1,4 @@
-"""The simulated plants: beta theta'' + alpha theta' = u + d, many at once.
+"""The simulated plants: beta theta'' + alpha theta' + f_c sgn(theta') + L = u + d, many at once.
 
 The plant's own dry friction f_c sgn(theta') (``plant.coulomb_*``, issue 10) is
 simulated as the Coulomb disturbance is, -f_c tanh(theta'/COULOMB_VELOCITY_RAD_S),
@@ -14,6 +14,13 @@ alpha (inside or outside the controller's box) and one disturbance per plant,
 where xi_i(k) is uniform in [-1, 1], drawn once per controller sample k (seeded)
 and held over the sample. Each plant set built here gives every plant one kind,
 so |d| <= D whenever the chosen level is <= D.
+
+Each plant also has its own known-sign constant load L (``constant_load``, input
+units, e.g. gravity on a vertical axis; positive opposes positive motion) in the
+box's [constant_load_min, constant_load_max]: the vertex set takes both ends
+(one value when the interval is degenerate), Monte Carlo draws it uniformly, the
+nominal plant takes the centre. The right-hand side of every simulated plant is
+:func:`acceleration` (with :func:`friction_force`), the one place it is written.
 """
 
 from __future__ import annotations
@@ -42,6 +49,36 @@ MONTE_CARLO_FREQUENCY_BAND_HZ = (0.5, 20.0)
 DISTURBANCE_KINDS = ("none", "constant", "sinusoid", "random", "coulomb")
 
 
+def friction_force(neg_coulomb, theta_dot, tanh=np.tanh):
+    """The smoothed dry friction as it enters the right-hand side: -F tanh(theta'/v_s).
+
+    ``neg_coulomb`` is -F (input units); operators only (floats or arrays), with
+    ``tanh`` numpy's (also on Python floats, whose math.tanh differs in the last bit).
+    """
+    return neg_coulomb * tanh(theta_dot / COULOMB_VELOCITY_RAD_S)
+
+
+def acceleration(drive, theta_dot, alpha, inv_beta, friction=None):
+    """theta'' of the plants: the one right-hand side of the simulator.
+
+    beta theta'' = u + d(t) - L - F tanh(theta'/v_s) - alpha theta', written as
+    ``(drive + friction - alpha theta') / beta`` with ``drive = u + d(t) - L`` (the
+    part held or known over an RK4 step) and ``friction`` = :func:`friction_force`
+    (None: no friction term). Operators only: floats or arrays of shape (n,).
+
+    Parameters
+    ----------
+    drive : input units
+    theta_dot : rad/s
+    alpha : input units * s/rad
+    inv_beta : 1/beta, rad/(input units * s^2)
+    friction : input units, optional
+    """
+    if friction is None:
+        return (drive - alpha * theta_dot) * inv_beta
+    return (drive + friction - alpha * theta_dot) * inv_beta
+
+
 @dataclass(frozen=True)
 class PlantSet:
     """n plants with their disturbances, as arrays of shape (n,).
@@ -60,6 +97,9 @@ class PlantSet:
         Seed of the random disturbance.
     labels : sequence of str, length n
         Human-readable name of each plant (a tuple, or :class:`NumberedLabels`).
+    constant_load : ndarray, shape (n,), optional
+        Each plant's known-sign constant load L, input units (positive opposes
+        positive motion); default 0 for every plant.
     """
 
     beta: np.ndarray
@@ -73,12 +113,18 @@ class PlantSet:
     coulomb_level: np.ndarray
     seed: int = 0
     labels: Sequence[str] = ()
+    constant_load: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = self.beta.shape[0]
+        if self.constant_load is None:
+            object.__setattr__(self, "constant_load", np.zeros(n))
+        else:
+            object.__setattr__(self, "constant_load",
+                               np.asarray(self.constant_load, dtype=float).reshape(-1))
         for name in (
             "alpha", "constant", "sinusoid_amplitude", "sinusoid_frequency_hz",
-            "sinusoid_phase_rad", "random_amplitude", "coulomb_level",
+            "sinusoid_phase_rad", "random_amplitude", "coulomb_level", "constant_load",
         ):
             if getattr(self, name).shape != (n,):
                 raise SpecError(f"plant set `{name}` must have shape ({n},)")
@@ -88,7 +134,7 @@ class PlantSet:
             raise SpecError("every plant's beta must be finite and > 0")
         for name in (
             "alpha", "constant", "sinusoid_amplitude", "sinusoid_frequency_hz",
-            "sinusoid_phase_rad", "random_amplitude", "coulomb_level",
+            "sinusoid_phase_rad", "random_amplitude", "coulomb_level", "constant_load",
         ):
             # finite everywhere: the simulator skips sin(...) where the amplitude is 0,
             # which is exact only when sin(...) is a number
@@ -127,8 +173,12 @@ class PlantSet:
         return d
 
     def velocity_part(self, theta_dot: np.ndarray) -> np.ndarray:
-        """Coulomb friction -F tanh(theta'/v_s), shape (n,)."""
-        return -self.coulomb_level * np.tanh(theta_dot / COULOMB_VELOCITY_RAD_S)
+        """Coulomb friction -F tanh(theta'/v_s), shape (n,) (:func:`friction_force`)."""
+        return friction_force(-self.coulomb_level, theta_dot)
+
+    @property
+    def has_constant_load(self) -> bool:
+        return bool(np.any(self.constant_load != 0))
 
     def describe(self, i: int) -> dict:
         """JSON-ready description of plant i's disturbance."""
@@ -146,6 +196,8 @@ class PlantSet:
         elif kind == "coulomb":
             out["level"] = float(self.coulomb_level[i])
             out["smoothing_velocity_rad_s"] = COULOMB_VELOCITY_RAD_S
+        if self.constant_load[i] != 0:
+            out["constant_load"] = float(self.constant_load[i])
         return out
 
     def subset(self, index) -> PlantSet:
@@ -161,6 +213,7 @@ class PlantSet:
             random_amplitude=pick(self.random_amplitude), coulomb_level=pick(self.coulomb_level),
             seed=self.seed,
             labels=tuple(self.labels[i] for i in idx) if self.labels else (),
+            constant_load=pick(self.constant_load),
         )
 
 
@@ -184,13 +237,14 @@ def _disturbance_row(kind: str, level: float, frequency_hz: float = VERTEX_SINUS
 
 def make_plants(
     beta, alpha, kinds, levels, frequencies_hz=None, phases_rad=None, seed: int = 0, labels=(),
-    friction=None,
+    friction=None, constant_load=None,
 ) -> PlantSet:
     """Build a PlantSet from per-plant lists (beta, alpha, disturbance kind and level).
 
     ``friction`` (optional, per plant, input units) is the plant's own dry friction
     f_c sgn(theta') (issue 10), smoothed as the Coulomb disturbance is: it is added
-    to ``coulomb_level`` (-F tanh(theta'/v_s) opposes the motion).
+    to ``coulomb_level`` (-F tanh(theta'/v_s) opposes the motion). ``constant_load``
+    (optional, per plant, input units) is its known constant load L.
     """
     n = len(beta)
     frequencies_hz = [VERTEX_SINUSOID_HZ] * n if frequencies_hz is None else frequencies_hz
@@ -208,6 +262,7 @@ def make_plants(
         sinusoid_frequency_hz=col("freq"), sinusoid_phase_rad=np.asarray(phases_rad, float),
         random_amplitude=col("rnd"), coulomb_level=coulomb, seed=seed,
         labels=tuple(labels) if labels else tuple(f"plant {i}" for i in range(n)),
+        constant_load=None if constant_load is None else np.asarray(constant_load, float),
     )
 
 
@@ -220,19 +275,23 @@ def nominal_plants(
 ) -> PlantSet:
     """One plant: the box centre (beta_hat, alpha_hat) unless beta/alpha are given.
 
-    ``disturbance`` is one of DISTURBANCE_KINDS at level D (constant: +D).
+    ``disturbance`` is one of DISTURBANCE_KINDS at level D (constant: +D). The
+    plant's dry friction and constant load are the centres of the box's intervals.
     """
     p = problem.plant
     b = p.beta_nominal if beta is None else beta
     a = p.alpha_nominal if alpha is None else alpha
     label = "nominal" if beta is None and alpha is None else f"beta={b:g}, alpha={a:g}"
+    friction = load = None
     if p.coulomb_max:  # the box's centre friction (issue 10)
         label += f", f_c={p.coulomb_nominal:g}"
-        return make_plants([b], [a], [disturbance], [p.disturbance_max], seed=seed,
-                           labels=[f"{label}, d: {disturbance}"],
-                           friction=[p.coulomb_nominal])
+        friction = [p.coulomb_nominal]
+    if p.has_constant_load:
+        label += f", L={p.constant_load_nominal:g}"
+        load = [p.constant_load_nominal]
     return make_plants([b], [a], [disturbance], [p.disturbance_max], seed=seed,
-                       labels=[f"{label}, d: {disturbance}"])
+                       labels=[f"{label}, d: {disturbance}"], friction=friction,
+                       constant_load=load)
 
 
 #: The disturbance cases of the vertex set: (label, kind, sign of the level).
@@ -246,9 +305,23 @@ VERTEX_CASES = (
 )
 
 
+def _interval_ends(low: float, high: float, names: tuple[str, str]):
+    """(value, label) at both ends of [low, high]; one value when degenerate."""
+    if low == high:
+        return [(high, "")]
+    return [(low, f", {names[0]}"), (high, f", {names[1]}")]
+
+
 def vertex_plants(problem: Problem, seed: int = 0) -> PlantSet:
-    """The 4 vertices of the box x the 6 disturbance cases of VERTEX_CASES (24 plants)."""
+    """The 4 vertices of the box x the 6 disturbance cases of VERTEX_CASES (24 plants).
+
+    With dry friction each vertex also takes f_c at both ends of [coulomb_min,
+    coulomb_max], and with a constant load L at both ends of [constant_load_min,
+    constant_load_max] (x 2 each; one value when an interval is degenerate).
+    """
     p = problem.plant
+    loads = _interval_ends(p.constant_load_min, p.constant_load_max,
+                           ("constant_load_min", "constant_load_max"))
     # With dry friction (issue 10) each vertex also takes f_c at both ends of
     # [coulomb_min, coulomb_max] (48 plants; 24 when the interval is one value).
     if p.coulomb_max == 0.0:
@@ -257,22 +330,25 @@ def vertex_plants(problem: Problem, seed: int = 0) -> PlantSet:
         frictions = [p.coulomb_max]
     else:
         frictions = [p.coulomb_min, p.coulomb_max]
-    beta, alpha, kinds, levels, labels, friction = [], [], [], [], [], []
+    beta, alpha, kinds, levels, labels, friction, load = [], [], [], [], [], [], []
     for b, a in p.vertices():
         bname = "beta_min" if b == p.beta_min else "beta_max"
         aname = "alpha_min" if a == p.alpha_min else "alpha_max"
         for f_c in frictions:
             fname = "" if f_c is None else (
                 ", coulomb_min" if f_c == p.coulomb_min else ", coulomb_max")
-            for label, kind, sign in VERTEX_CASES:
-                beta.append(b)
-                alpha.append(a)
-                kinds.append(kind)
-                levels.append(sign * p.disturbance_max)
-                labels.append(f"{bname}, {aname}{fname}, d: {label}")
-                friction.append(0.0 if f_c is None else f_c)
+            for l_value, lname in loads:
+                for label, kind, sign in VERTEX_CASES:
+                    beta.append(b)
+                    alpha.append(a)
+                    kinds.append(kind)
+                    levels.append(sign * p.disturbance_max)
+                    labels.append(f"{bname}, {aname}{fname}{lname}, d: {label}")
+                    friction.append(0.0 if f_c is None else f_c)
+                    load.append(l_value)
     return make_plants(beta, alpha, kinds, levels, seed=seed, labels=labels,
-                       friction=None if frictions == [None] else friction)
+                       friction=None if frictions == [None] else friction,
+                       constant_load=load if p.has_constant_load else None)
 
 
 def monte_carlo_plants(problem: Problem, n: int, seed: int = 0) -> PlantSet:
@@ -280,8 +356,10 @@ def monte_carlo_plants(problem: Problem, n: int, seed: int = 0) -> PlantSet:
 
     beta, alpha uniform in their intervals; kind uniform over DISTURBANCE_KINDS;
     level uniform in [0, D] (constant: random sign); sinusoid frequency uniform in
-    MONTE_CARLO_FREQUENCY_BAND_HZ and phase in [0, 2 pi). Seeded: the same
-    (n, seed) always gives the same plants.
+    MONTE_CARLO_FREQUENCY_BAND_HZ and phase in [0, 2 pi); the dry friction and the
+    constant load uniform in their intervals (drawn last, in that order, so that a
+    box without them draws the same plants). Seeded: the same (n, seed) always
+    gives the same plants.
     """
     if int(n) != n or n < 1:
         raise SpecError(f"`n` ({n!r}) must be a whole number >= 1")
@@ -311,6 +389,8 @@ def monte_carlo_plants(problem: Problem, n: int, seed: int = 0) -> PlantSet:
         # seed + 1: the disturbance stream is not the stream that drew the plants.
         seed=seed + 1,
         labels=NumberedLabels("MC ", n),
+        constant_load=(rng.uniform(p.constant_load_min, p.constant_load_max, n)
+                       if p.has_constant_load else None),
     )
 
 
