@@ -1,8 +1,11 @@
-"""The public Python API: what ``bsopt solve/simulate/tune/size/solve --export`` do, as calls.
+"""The public Python API: what ``bsopt solve/simulate/tune/adapt/size/solve --export`` do, as calls.
 
 Every function takes a :class:`~ballscrew_opt.spec.Problem` (or a path to a problem
 file, or None for the paper's rig) and returns a frozen result whose ``to_dict()``
-is the command's ``--json`` object. Errors are the package's own
+is the command's ``--json`` object; where the command shows aggregates beyond that
+object (``adapt``'s per-move widths and counts, ``size``'s table columns) the result
+carries them too (:func:`adapt`, :func:`size_summary`), so the command line only
+formats. Errors are the package's own
 (:class:`~ballscrew_opt.errors.SpecError` for a bad value, naming the parameter;
 :class:`~ballscrew_opt.errors.InfeasibleError`, :class:`~ballscrew_opt.errors.SolverError`).
 docs/api.md shows each call with its output; the test suite runs those examples.
@@ -13,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,7 +27,8 @@ from ballscrew_opt.spec import Problem
 if TYPE_CHECKING:  # pragma: no cover - types only
     from ballscrew_opt.sizing.evaluate import SizingResult
     from ballscrew_opt.solving import SolveReport
-    from ballscrew_opt.studies.simulate import RunReport
+    from ballscrew_opt.studies.simulate import RunReport, Setting
+    from ballscrew_opt.studies.summary import AdaptReport
     from ballscrew_opt.studies.tune import TuneResult
     from ballscrew_opt.trajectory import Trajectory
 
@@ -184,6 +189,203 @@ def tune(problem: ProblemLike = None, **options: Any) -> TuneResult:
         return _tune(_problem(problem), **options)
 
 
+#: Where ``adapt``'s controller setting comes from.
+ADAPT_SETTINGS = ("problem", "tune")
+#: How ``adapt`` treats dry friction (``plant.coulomb_*``).
+ADAPT_FRICTION = ("separate", "in-d")
+
+
+def adapt_setting(problem: ProblemLike = None, setting: str = "problem",
+                  progress: Callable[[int, int], None] | None = None) -> Setting:
+    """The controller setting ``adapt`` runs with (``bsopt adapt --setting``).
+
+    Parameters
+    ----------
+    problem : Problem, path or None
+    setting : {"problem", "tune"}
+        ``"problem"``: the problem's ``[controller]`` and ``input.feedback_margin``;
+        ``"tune"``: :func:`tune` once on the prior box (InfeasibleError when no
+        setting settles every vertex plant within the input limits).
+    progress : callable(done, total), optional
+        The tuning's progress.
+    """
+    from ballscrew_opt.studies.simulate import Setting
+
+    problem = _problem(problem)
+    if setting not in ADAPT_SETTINGS:
+        raise SpecError(f"`setting` ({setting!r}) must be one of: {', '.join(ADAPT_SETTINGS)}")
+    if setting == "tune":
+        from ballscrew_opt.errors import InfeasibleError
+        from ballscrew_opt.studies.tune import tune as _tune
+
+        with _parameters():
+            tuned = _tune(problem, progress=progress)
+        if not tuned.feasible:
+            raise InfeasibleError("bsopt tune found no setting that settles every vertex plant "
+                                  "within the input limits on the prior box")
+        return tuned.best.setting
+    cs = problem.controller
+    return Setting(reaching_margin=cs.reaching_margin,
+                   boundary_layer_rad_s=cs.boundary_layer_rad_s, c_per_s=cs.c,
+                   plan_margin=problem.input.feedback_margin)
+
+
+def adapt(
+    problem: ProblemLike = None,
+    *,
+    moves: int = 5,
+    plants: str = "nominal",
+    n: int = 200,
+    seed: int = 0,
+    beta: float | None = None,
+    alpha: float | None = None,
+    disturbance: str = "none",
+    setting: str | Setting = "problem",
+    setting_source: str | None = None,
+    quantise: bool = False,
+    friction: str = "separate",
+    horizon_s: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> AdaptReport:
+    """K moves back and forth, each planned on the box the earlier logs identified
+    (``bsopt adapt``).
+
+    Parameters
+    ----------
+    problem : Problem, path or None
+        Needs ``rig.encoder_counts_per_rev`` (the identification reads counts).
+    moves : int, default 5
+        K, 1 to 100.
+    plants : {"nominal", "vertices", "monte-carlo"}
+    n, seed : int
+        Monte Carlo plants; the seed of random plants and disturbances.
+    beta, alpha, disturbance
+        The nominal plant (``plants="nominal"`` only): true beta and alpha (default:
+        the box's centre) and its d (none, constant, sinusoid, random, coulomb).
+    setting : {"problem", "tune"} or Setting
+        The controller setting (:func:`adapt_setting`), or one given.
+    setting_source : str, optional
+        Where a given Setting came from, for the JSON (default ``"given"``; with a
+        name, the name).
+    quantise : bool
+        The controller sees encoder counts and D/A steps.
+    friction : {"separate", "in-d"}
+        On a problem with dry friction: identify f_c and compensate it, or count it
+        in d (|d| <= D + coulomb_max).
+    horizon_s : float, optional
+        Simulated time of each move, s (default max(1.5 s, 3 t_f)).
+    progress : callable(done, total), optional
+        Called after each move.
+
+    Returns
+    -------
+    AdaptReport
+        ``.to_dict()`` equals ``bsopt adapt --json``; ``.result`` the per-move,
+        per-plant arrays; ``.moves`` the per-move aggregates over the plants the
+        command's table shows (mean planned time, time saved, containment %,
+        never settled, worst settling, largest |u|, box widths in % of the prior's,
+        mean f_c width); ``.inconsistent_logs``, ``.disturbance_bound``.
+    """
+    from ballscrew_opt.studies.adapt import adapt as _adapt
+    from ballscrew_opt.studies.simulate import plant_set
+    from ballscrew_opt.studies.summary import adapt_report
+
+    with _parameters():
+        problem = _problem(problem)
+        for name, value, low in (("moves", moves, 1), ("n", n, 1), ("seed", seed, 0)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise SpecError(f"`{name}` ({value!r}) must be a whole number >= {low}")
+        if moves > 100:
+            raise SpecError(f"`moves` ({moves}) must be <= 100")
+        if friction not in ADAPT_FRICTION:
+            raise SpecError(f"`friction` ({friction!r}) must be one of: "
+                            + ", ".join(ADAPT_FRICTION))
+        if horizon_s is not None and not (math.isfinite(horizon_s) and horizon_s > 0):
+            raise SpecError(f"`horizon_s` ({horizon_s!r}) must be a finite number > 0 s")
+        if problem.rig.encoder_counts_per_rev is None:
+            raise SpecError("bsopt adapt identifies from encoder counts: the problem needs "
+                            "`rig.encoder_counts_per_rev`")
+        if isinstance(setting, str):
+            chosen, source = adapt_setting(problem, setting), setting
+        else:
+            chosen, source = setting, setting_source or "given"
+        batch = (plant_set(problem, plants, n=n, seed=seed, disturbance=disturbance,
+                           beta=beta, alpha=alpha) if plants == "nominal"
+                 else plant_set(problem, plants, n, seed))
+        result = _adapt(problem, batch, moves, chosen, horizon_s=horizon_s, quantise=quantise,
+                        progress=progress, setting_source=source,
+                        separate_friction=friction == "separate")
+        return adapt_report(problem, result)
+
+
+@dataclass(frozen=True)
+class CandidateColumns:
+    """What ``bsopt size``'s table shows of a ranked candidate beyond its JSON entry.
+
+    Attributes
+    ----------
+    speed_utilisation : float
+        The largest utilisation of the speed checks (motor speed, critical speed, DN,
+        axis speed); 1 whenever the plan cruises at its limit.
+    worst_other_check : str
+        The check of largest utilisation among the others (``MARGIN_CHECKS``).
+    worst_other_utilisation : float
+    """
+
+    speed_utilisation: float
+    worst_other_check: str
+    worst_other_utilisation: float
+
+
+@dataclass(frozen=True)
+class SizeSummary:
+    """A sizing result as ``bsopt size`` shows it (:func:`size_summary`).
+
+    Attributes
+    ----------
+    data : dict
+        ``SizingResult.to_dict(top)``: the ``bsopt size --json --top TOP`` object.
+    candidates : tuple of CandidateColumns
+        One per entry of ``data["best"]``, in the same order.
+    defaults : tuple of dict
+        The entries of ``data["assumptions"]`` left to their default (``source``
+        ``"default"``): the optional keys the spec did not set.
+    """
+
+    data: dict = field(repr=False)
+    candidates: tuple[CandidateColumns, ...]
+    defaults: tuple[dict, ...] = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """The ``bsopt size --json --top TOP`` object."""
+        return self.data
+
+
+def size_summary(result: SizingResult, top: int = 10) -> SizeSummary:
+    """The ranked candidates of ``result`` with the table's columns (:class:`SizeSummary`).
+
+    Parameters
+    ----------
+    result : SizingResult
+        From :func:`size`.
+    top : int, default 10
+        Ranked candidates to include.
+    """
+    from ballscrew_opt.sizing.evaluate import CHECKS, MARGIN_CHECKS
+
+    speed = tuple(c for c in CHECKS if c not in MARGIN_CHECKS)
+    data = result.to_dict(top=top)
+    columns = []
+    for candidate in data["best"]:
+        checks = candidate["checks"]
+        worst = max(MARGIN_CHECKS, key=lambda k: checks[k]["utilisation"])
+        columns.append(CandidateColumns(
+            speed_utilisation=max(checks[k]["utilisation"] for k in speed),
+            worst_other_check=worst, worst_other_utilisation=checks[worst]["utilisation"]))
+    defaults = tuple(a for a in data["assumptions"] if a["source"] == "default")
+    return SizeSummary(data=data, candidates=tuple(columns), defaults=defaults)
+
+
 def size(spec: Any = None, catalogues: Sequence[str | Path] = (),
          objective: str | None = None) -> SizingResult:
     """Rank every motor x screw of the catalogues against a sizing spec (``bsopt size``).
@@ -254,4 +456,5 @@ def read_plan(path: str | Path, problem: ProblemLike | bool = False) -> Trajecto
         return _read(path, None if problem is False else _problem(problem))
 
 
-__all__ = ["export_plan", "load_problem", "read_plan", "simulate", "size", "solve", "tune"]
+__all__ = ["CandidateColumns", "SizeSummary", "adapt", "adapt_setting", "export_plan",
+           "load_problem", "read_plan", "simulate", "size", "size_summary", "solve", "tune"]

@@ -25,10 +25,10 @@ def _pct(value: float) -> str:
     return f"{value:+.1f}" if math.isfinite(value) else "-"
 
 
-def _one_plant_table(result, problem):
+def _one_plant_table(report, problem):
     from rich.table import Table
 
-    b0, b1, a0, a1 = result.prior
+    result, aggregates = report.result, report.moves
     table = Table(title=f"bsopt adapt: {problem.title or 'problem'}, "
                   f"{result.plants.labels[0] if result.plants.labels else 'plant'}")
     for name in ("move", "β box%", "α box%", "plan s", "saved%", "vs own%", "settle s",
@@ -36,13 +36,11 @@ def _one_plant_table(result, problem):
         table.add_column(name, justify="right")
     d = result.plant_dict(0)
     for k, move in enumerate(d["moves"]):
-        box = result.boxes[k, 0]
-        wb = 100.0 * (box[1] - box[0]) / (b1 - b0) if b1 > b0 else math.nan
-        wa = 100.0 * (box[3] - box[2]) / (a1 - a0) if a1 > a0 else math.nan
         settle = move["settling_time_s"]
         table.add_row(
             f"{k + 1} {'+' if move['direction'] > 0 else '-'}",
-            f"{wb:.3g}", f"{wa:.3g}", f"{move['planned_t_f_s']:.5f}",
+            f"{aggregates.beta_box_percent[k, 0]:.3g}",
+            f"{aggregates.alpha_box_percent[k, 0]:.3g}", f"{move['planned_t_f_s']:.5f}",
             _pct(move["gain_vs_fixed_percent"]), _pct(move["above_own_optimum_percent"]),
             f"{settle:.5f}" if settle is not None else "never",
             f"{move['max_abs_input']:.3f}", "yes" if move["true_plant_inside"] else "NO",
@@ -50,29 +48,23 @@ def _one_plant_table(result, problem):
     return table
 
 
-def _many_plants_table(result, problem):
-    import numpy as np
+def _many_plants_table(report, problem):
     from rich.table import Table
 
-    n = result.plants.size
-    table = Table(title=f"bsopt adapt: {problem.title or 'problem'}, {n} plants")
+    m = report.moves
+    table = Table(title=f"bsopt adapt: {problem.title or 'problem'}, "
+                  f"{report.result.plants.size} plants")
     for name in ("move", "plan s", "saved%", "own% avg", "own% max", "in%", "never",
                  "settle s", "max|u|"):
         table.add_column(name, justify="right")
-    own = result.own_optimum_s
-    for k in range(result.n_moves):
-        planned = result.planned_t_f_s[k]
-        settle = result.settling_time_s[k]
-        above = 100.0 * (planned / own - 1.0)
-        finite = settle[np.isfinite(settle)]
+    for k in range(report.result.n_moves):
+        worst = float(m.worst_settling_s[k])
         table.add_row(
-            str(k + 1), f"{np.mean(planned):.5f}",
-            f"{100.0 * (1.0 - np.mean(planned) / result.fixed_robust_t_f_s):.1f}",
-            f"{np.mean(above):.2f}", f"{np.max(above):.2f}",
-            f"{100.0 * np.mean(result.true_plant_inside[k]):.0f}",
-            str(int(np.sum(~np.isfinite(settle)))),
-            f"{np.max(finite):.4f}" if finite.size else "-",
-            f"{np.max(result.max_abs_input[k]):.3f}",
+            str(k + 1), f"{m.mean_planned_t_f_s[k]:.5f}", f"{m.time_saved_percent[k]:.1f}",
+            f"{m.mean_above_own_optimum_percent[k]:.2f}",
+            f"{m.max_above_own_optimum_percent[k]:.2f}",
+            f"{m.true_plant_inside_percent[k]:.0f}", str(int(m.never_settled[k])),
+            f"{worst:.4f}" if math.isfinite(worst) else "-", f"{m.max_abs_input[k]:.3f}",
         )
     return table
 
@@ -116,9 +108,8 @@ def adapt(
     identification (docs/adaptive.md); the table shows the planned time against
     the fixed robust plan and the plant's own robust optimum.
     """
+    from ballscrew_opt import api
     from ballscrew_opt.errors import SpecError
-    from ballscrew_opt.studies.adapt import adapt as run_adapt
-    from ballscrew_opt.studies.simulate import Setting, plant_set
     from bsopt.common import given, refuse_ignored
 
     if moves < 1:
@@ -150,42 +141,26 @@ def adapt(
     if not problem.plant.has_coulomb:
         refuse_ignored({"--friction": given("friction")},
                        "on a problem without dry friction (plant.coulomb_max = 0)")
-    if problem.rig.encoder_counts_per_rev is None:
-        raise SpecError("bsopt adapt identifies from encoder counts: the problem needs "
-                        "`rig.encoder_counts_per_rev`")
     if plot is not None:
         from ballscrew_opt.files import check_output_file
 
         check_output_file(plot, "--plot", force)
-    batch = (plant_set(problem, plants, n=n, seed=seed, disturbance=disturbance, beta=beta,
-                       alpha=alpha) if plants == "nominal" else plant_set(problem, plants, n, seed))
-    if setting == "tune":
-        from ballscrew_opt.studies.tune import tune
-
-        tuned = with_progress("tuning on the prior box", lambda progress: tune(
-            problem, progress=progress))
-        if not tuned.feasible:
-            from ballscrew_opt.errors import InfeasibleError
-
-            raise InfeasibleError("bsopt tune found no setting that settles every vertex plant "
-                                  "within the input limits on the prior box")
-        chosen = tuned.best.setting
-    else:
-        cs = problem.controller
-        chosen = Setting(reaching_margin=cs.reaching_margin,
-                         boundary_layer_rad_s=cs.boundary_layer_rad_s, c_per_s=cs.c,
-                         plan_margin=problem.input.feedback_margin)
-    result = with_progress(f"{moves} moves x {batch.size} plants", lambda progress: run_adapt(
-        problem, batch, moves, chosen, horizon_s=horizon, quantise=quantise, progress=progress,
-        setting_source=setting, separate_friction=friction == "separate"), total=moves)
-    bad = int((~result.consistent).sum())
-    if bad:
+    chosen = (with_progress("tuning on the prior box", lambda progress: api.adapt_setting(
+        problem, "tune", progress=progress)) if setting == "tune"
+        else api.adapt_setting(problem, setting))
+    label = f"{moves} moves x {n} plants" if plants == "monte-carlo" else f"{moves} moves"
+    report = with_progress(label, lambda progress: api.adapt(
+        problem, moves=moves, plants=plants, n=n, seed=seed, beta=beta, alpha=alpha,
+        disturbance=disturbance, setting=chosen, setting_source=setting, quantise=quantise,
+        friction=friction, horizon_s=horizon, progress=progress), total=moves)
+    result = report.result
+    if report.inconsistent_logs:
         pl = problem.plant
         bound = (f"|d| <= {pl.disturbance_max:g}, f_c in [{pl.coulomb_min:g}, "
                  f"{pl.coulomb_max:g}]" if result.friction == "separate"
-                 else f"|d| <= {pl.disturbance_max + pl.coulomb_max:g}")
-        typer.echo(f"warning: {bad} move log(s) had no consistent plant under {bound} "
-                   "(the assumptions were violated); "
+                 else f"|d| <= {report.disturbance_bound:g}")
+        typer.echo(f"warning: {report.inconsistent_logs} move log(s) had no consistent plant "
+                   f"under {bound} (the assumptions were violated); "
                    "their prior boxes were kept", err=True)
     if plot is not None:
         from ballscrew_opt.files import save_figure
@@ -193,13 +168,13 @@ def adapt(
 
         save_figure(adaptive_figure(result.figure_data(0)), plot, "--plot", force)
     if json_output:
-        print_json(result.to_dict())
+        print_json(report.to_dict())
         return
     from bsopt.common import table_console
 
     console = table_console()
-    if batch.size == 1:
-        console.print(_one_plant_table(result, problem))
+    if result.plants.size == 1:
+        console.print(_one_plant_table(report, problem))
         own = float(result.own_optimum_s[0])
         console.print(f"own optimum {own:.5f} s (its true beta, alpha, the same D and plan "
                       f"margin); fixed robust plan {result.fixed_robust_t_f_s:.5f} s.",
@@ -215,12 +190,10 @@ def adapt(
                       "planned time against the fixed plan and the own optimum; in: the true "
                       "plant is inside the box.", markup=False)
     else:
-        console.print(_many_plants_table(result, problem))
-        if result.friction is not None:
-            import numpy as np
-
-            width = result.coulomb_boxes[..., 1] - result.coulomb_boxes[..., 0]
-            means = ", ".join(f"{k + 1}: {w:.4g}" for k, w in enumerate(np.mean(width, axis=1)))
+        console.print(_many_plants_table(report, problem))
+        if report.moves.mean_coulomb_width is not None:
+            means = ", ".join(f"{k + 1}: {w:.4g}"
+                              for k, w in enumerate(report.moves.mean_coulomb_width.tolist()))
             console.print(f"dry friction {result.friction}: mean width of the f_c box per "
                           f"move {means}; in% counts f_c too.", markup=False)
         console.print(f"plan s: mean planned t_f; saved%: of the fixed robust plan "

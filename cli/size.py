@@ -105,19 +105,12 @@ def _console():
     return Console(width=TABLE_WIDTH)
 
 
-def _worst_other(checks: dict) -> str:
-    from ballscrew_opt.sizing.evaluate import MARGIN_CHECKS
-
+def _worst_other(cols) -> str:
     # Speed checks sit at 1 when the plan cruises at its limit; show the others.
-    worst = max(MARGIN_CHECKS, key=lambda k: checks[k]["utilisation"])
-    return f"{worst} {checks[worst]['utilisation']:.3f}"
+    return f"{cols.worst_other_check} {cols.worst_other_utilisation:.3f}"
 
 
-def _speed_utilisation(checks: dict) -> float:
-    return max(checks[k]["utilisation"] for k in SPEED_NAMES)
-
-
-def _wide_table(summary: dict, title: str):
+def _wide_table(view, title: str):
     from rich.table import Table
 
     table = Table(title=title)
@@ -128,19 +121,19 @@ def _wide_table(summary: dict, title: str):
         ("worst other check", "left"),
     ):
         table.add_column(col, justify=justify, no_wrap=True)
-    for rank, c in enumerate(summary["best"], 1):
+    for rank, (c, cols) in enumerate(zip(view.data["best"], view.candidates, strict=True), 1):
         checks = c["checks"]
         table.add_row(
             str(rank), c["name"], fmt(c["motor"]["rated_power_w"], 3),
             fmt(c["worst_case_time_s"]), fmt(c["closed_form_time_s"]),
             fmt(checks["peak_torque"]["utilisation"], 3),
-            fmt(checks["rms_torque"]["utilisation"], 3), fmt(_speed_utilisation(checks), 3),
-            fmt(c["life_h"], 3), fmt(c["inertia_ratio"], 3), _worst_other(checks),
+            fmt(checks["rms_torque"]["utilisation"], 3), fmt(cols.speed_utilisation, 3),
+            fmt(c["life_h"], 3), fmt(c["inertia_ratio"], 3), _worst_other(cols),
         )
     return [table]
 
 
-def _narrow_tables(summary: dict, title: str):
+def _narrow_tables(view, title: str):
     """The same numbers as :func:`_wide_table` in two tables that fit 80 columns."""
     from rich import box
     from rich.table import Table
@@ -158,7 +151,7 @@ def _narrow_tables(summary: dict, title: str):
                 "worst other check"):
         checks_table.add_column(col, justify="left" if col == "worst other check" else "right",
                                 no_wrap=col != "worst other check")
-    for rank, c in enumerate(summary["best"], 1):
+    for rank, (c, cols) in enumerate(zip(view.data["best"], view.candidates, strict=True), 1):
         checks = c["checks"]
         times.add_row(
             str(rank), c["name"], fmt(c["motor"]["rated_power_w"], 3),
@@ -168,16 +161,15 @@ def _narrow_tables(summary: dict, title: str):
         )
         checks_table.add_row(
             str(rank), fmt(checks["peak_torque"]["utilisation"], 3),
-            fmt(checks["rms_torque"]["utilisation"], 3), fmt(_speed_utilisation(checks), 3),
-            fmt(c["life_h"], 3), fmt(c["inertia_ratio"], 3), _worst_other(checks),
+            fmt(checks["rms_torque"]["utilisation"], 3), fmt(cols.speed_utilisation, 3),
+            fmt(c["life_h"], 3), fmt(c["inertia_ratio"], 3), _worst_other(cols),
         )
     return [times, checks_table]
 
 
-def _assumption_line(summary: dict) -> str:
+def _assumption_line(defaults) -> str:
     from ballscrew_opt.sizing.assumptions import format_value
 
-    defaults = [a for a in summary["assumptions"] if a["source"] == "default"]
     if not defaults:
         return "assumptions: none left to a default (the spec sets every optional key)"
     # key=value with no space inside, so that a line breaks between entries only;
@@ -189,17 +181,18 @@ def _assumption_line(summary: dict) -> str:
     return f"assumptions left to defaults (set them in the spec to change them): {items}"
 
 
-def _table(summary: dict) -> None:
+def _table(view) -> None:
     console = _console()
+    summary = view.data
     spec = summary["spec"]
     title = (f"{spec['title'] or 'sizing'}: {summary['feasible']} of "
              f"{summary['candidates']} candidates pass (ranked by {summary['objective']})")
     if summary["best"]:
-        tables = _wide_table(summary, title)
+        tables = _wide_table(view, title)
         # The width the wide table needs unwrapped (measured without the console's cap).
         needed = console.measure(tables[0], options=console.options.update_width(10**4))
         if needed.maximum > console.width:
-            tables = _narrow_tables(summary, title)
+            tables = _narrow_tables(view, title)
         for table in tables:
             console.print(table)
     else:
@@ -207,7 +200,7 @@ def _table(summary: dict) -> None:
                       "passes")
     fails = ", ".join(f"{f['check']} x{f['failed']}" for f in summary["failure_summary"][:5])
     console.print(f"rejected: {summary['rejected_count']} ({fails})")
-    console.print(_assumption_line(summary))
+    console.print(_assumption_line(view.defaults))
     design = summary.get("design", {})
     small = design.get("smallest_motor", {})
     for method in ("closed_form", "time_optimal"):
@@ -333,9 +326,12 @@ def size(
         from ballscrew_opt.sizing.sheet import calculation_sheet
 
         sheet_data = calculation_sheet(result, sheet, name="--sheet")  # bad rank: exit 2
-    summary = result.to_dict(top=top)
+    from ballscrew_opt.api import size_summary
+
+    view = size_summary(result, top=top)
+    summary = view.to_dict()
     if sheet_data is not None:
-        summary["sheet"] = sheet_data
+        summary = {**summary, "sheet": sheet_data}
     if json_output:
         print_json(summary)
     elif sheet_data is not None:
@@ -343,7 +339,7 @@ def size(
 
         typer.echo(sheet_text(sheet_data))
     else:
-        _table(summary)
+        _table(view)
     if problem is not None:
         from ballscrew_opt.toml_write import write_new_text
 
