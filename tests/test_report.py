@@ -25,8 +25,10 @@ from typer.testing import CliRunner
 from ballscrew_opt import __version__, default_problem_path, load_problem
 from ballscrew_opt.closed_form import closed_form_arrival
 from ballscrew_opt.planning.exact import solve_exact
-from ballscrew_opt.report.build import display_path, is_paper_problem, problem_digest
-from ballscrew_opt.report.content import APPENDICES, SECTIONS, section_titles, slug
+from ballscrew_opt.report.registry import APPENDICES, SECTIONS, section_titles
+from ballscrew_opt.report.sections.problem import is_paper_problem, problem_digest
+from ballscrew_opt.report.sections.reproducibility import display_path
+from ballscrew_opt.report.text import slug
 from bsopt.app import app
 
 pytestmark = pytest.mark.slow  # one build of ~12 s shared by the module
@@ -645,16 +647,16 @@ def test_sizing_section_names_the_profile_regeneration_and_cycle(markdown, sheet
 
 def test_duty_cycle_table_when_the_spec_gives_one():
     from ballscrew_opt.jsonout import to_jsonable
-    from ballscrew_opt.report.build import _sizing
-    from ballscrew_opt.report.content import _duty_cycle, _sheet_summary
     from ballscrew_opt.report.document import Paragraph, Table
+    from ballscrew_opt.report.sections.sheet import sheet_summary
+    from ballscrew_opt.report.sections.sizing import duty_cycle, sizing_data
     from ballscrew_opt.sizing.catalogue import load_catalogues
     from ballscrew_opt.sizing.spec import load_sizing_spec
 
     path = ROOT / "problems" / "sizing_vertical_lift_cycle.toml"
-    sizing, _, _ = _sizing(path, load_sizing_spec(path), *load_catalogues([]))
+    sizing, _, _ = sizing_data(path, load_sizing_spec(path), *load_catalogues([]))
     sizing = to_jsonable(sizing)
-    (table,) = _duty_cycle(sizing)
+    (table,) = duty_cycle(sizing)
     assert isinstance(table, Table)
     # the spec's four segments: up 8-12 kg, brake dwell, down 3-4 kg, servo dwell
     assert table.rows == (
@@ -663,7 +665,7 @@ def test_duty_cycle_table_when_the_spec_gives_one():
         ("2", "move", "0.4", "0.3", "back (down)", "3–4", "–"),
         ("3", "dwell", "0.6", "–", "–", "–", "servo"),
     )
-    (text,) = _sheet_summary(sizing)
+    (text,) = sheet_summary(sizing, APPENDICES)
     assert isinstance(text, Paragraph)
     regen = next(c for c in sizing["sheet"]["checks"] if c["check"] == "regen_energy")
     assert regen["limit"] == 6.0  # drive.regen_energy_capacity_j of the spec

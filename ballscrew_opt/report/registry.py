@@ -1,0 +1,73 @@
+"""The section registry: every section of the report, in the order it is printed.
+
+The builder (:mod:`ballscrew_opt.report.build`) runs each section's hooks in this
+order, and :mod:`ballscrew_opt.report.content` prints each section's blocks in
+this order. A new section is one module of :mod:`ballscrew_opt.report.sections`
+defining ``SECTION`` (see :mod:`ballscrew_opt.report.section`), listed here.
+"""
+
+from __future__ import annotations
+
+from ballscrew_opt.report.section import Section
+from ballscrew_opt.report.sections import (
+    adaptive,
+    arrival,
+    closed_loop,
+    problem,
+    reproducibility,
+    sheet,
+    sizing,
+    solvers,
+    summary,
+    table1,
+)
+from ballscrew_opt.report.text import paper_shown
+
+#: Every section, in order, then the appendices ("table1" only beside the paper,
+#: "adaptive" only with ``--adapt-moves``).
+REGISTRY: tuple[Section, ...] = (
+    summary.SECTION,
+    problem.SECTION,
+    arrival.SECTION,
+    solvers.SECTION,
+    table1.SECTION,
+    closed_loop.SECTION,
+    adaptive.SECTION,
+    sizing.SECTION,
+    reproducibility.SECTION,
+    problem.APPENDIX,
+    sizing.APPENDIX,
+    sheet.SECTION,
+)
+#: The sections' keys, in order.
+SECTION_KEYS = tuple(s.key for s in REGISTRY if not s.appendix)
+#: Appendices: the long tables, by key.
+APPENDICES = {s.key: s.title for s in REGISTRY if s.appendix}
+
+
+def printed(section: Section, paper: bool, adaptive: bool) -> bool:
+    """Is ``section`` in a report with (or without) the paper and the adaptive section?"""
+    return {None: True, "paper": paper, "adaptive": adaptive}[section.needs]
+
+
+def section_titles(paper: bool, adaptive: bool = False) -> dict[str, str]:
+    """Title of each section by key, numbered in order (the summary is not numbered)."""
+    shown = [s for s in REGISTRY if not s.appendix and printed(s, paper, adaptive)]
+    return {s.key: s.title if i == 0 else f"{i}. {s.title}" for i, s in enumerate(shown)}
+
+
+def titles(data: dict) -> dict[str, str]:
+    """The headings of one report by key: its sections' (numbered) and the appendices'."""
+    return {**section_titles(paper_shown(data), bool(data.get("adaptive"))), **APPENDICES}
+
+
+def sections_of(data: dict) -> list[Section]:
+    """The sections and appendices one report prints, in order."""
+    paper, adaptive = paper_shown(data), bool(data.get("adaptive"))
+    return [s for s in REGISTRY
+            if (s.listed(data) if s.appendix else printed(s, paper, adaptive))]
+
+
+#: Section titles of the paper's report (without ``--adapt-moves``), in order (tests
+#: check that each is present).
+SECTIONS = tuple(section_titles(True).values())
