@@ -167,6 +167,8 @@ def _print_tables(data: dict) -> None:
             )
         )
     if rows:
+        from ballscrew_opt.planning.bounds import gain_percent
+
         table = Table(title="Arrival time t_f (s)")
         table.add_column("plan")
         table.add_column("t_f", justify="right")
@@ -176,7 +178,7 @@ def _print_tables(data: dict) -> None:
             if index == 0 and paper_t is not None:
                 versus = "ref."
             elif paper_t and t_f is not None:
-                versus = percent(-100.0 * (paper_t - t_f) / paper_t)
+                versus = percent(-gain_percent(paper_t, t_f))
             else:
                 versus = "-"
             table.add_row(label, fmt(t_f, 6), versus, notes)
