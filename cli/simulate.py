@@ -224,8 +224,11 @@ def simulate(
                 limit=not no_limit, limit_names=limit_names, progress=progress,
             )
 
-    n_plants = {"nominal": 1, "vertices": 24}.get(plants, n)
-    report = with_progress(f"{n_plants} plants", simulate_with, total=1, enabled=n_plants > 1)
+    # the plant count is the library's (vertices: 24, or 48 with dry friction)
+    label = f"{n} plants" if plants == "monte-carlo" else f"{plants} plants"
+    report = with_progress(label, simulate_with, total=1,
+                           enabled=plants != "nominal" and not (plants == "monte-carlo"
+                                                                and n == 1))
     law, batch = report.simulation.controller, report.plants
     reference = law.reference if controller == "improved-gsmc" else None
     if plot is not None:
