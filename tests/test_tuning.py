@@ -21,10 +21,10 @@ from ballscrew_opt.studies.simulate import (
     plant_set,
 )
 from ballscrew_opt.studies.tune import (
-    SettingsBatchGSMC,
     default_horizon_s,
     sample_grid,
     score_runs,
+    settings_controller,
     simulate_setting,
     tile_plants,
     tune,
@@ -67,8 +67,10 @@ def rig_result(paper_problem):
 # --- the batched law -----------------------------------------------------------------
 def test_settings_batch_is_the_single_controller_plant_for_plant(paper_problem):
     # Three settings (two plans) in one batch: every plant's history must be the one
-    # ImprovedGSMC gives it alone, to the last bit. The random-disturbance plants are
-    # left out: their draws depend on the batch size (see the module docstring).
+    # ImprovedGSMC gives it alone: the same law with its parameters per plant, so to
+    # 1e-9 (rad, and relative on the inputs), far below an encoder count or a D/A
+    # step; the loops here (phi >= 1 rad/s) do not chatter. The random-disturbance
+    # plants are left out: their draws depend on the batch size.
     p = paper_problem
     vertices = plant_set(p, "vertices")
     plants = vertices.subset([i for i, k in enumerate(vertices.kind) if k != "random"])
@@ -77,16 +79,8 @@ def test_settings_batch_is_the_single_controller_plant_for_plant(paper_problem):
     plans = {m: plan_trajectory(p, "time-optimal", m) for m in (0.1, 0.2)}
     options = SimulationOptions(0.5)
     t_grid = sample_grid(p.controller.sample_time_s, options.horizon_s)
-    tables = [plans[s.plan_margin].forcing(t_grid, s.c_per_s) for s in settings]
-    law = SettingsBatchGSMC(
-        plant=p.plant, reference=plans[0.2], sample_time_s=p.controller.sample_time_s,
-        u_min=p.input.u_min, u_max=p.input.u_max,
-        c_per_s=np.array([s.c_per_s for s in settings]),
-        reaching_margin=np.array([s.reaching_margin for s in settings]),
-        boundary_layer_rad_s=np.array([s.boundary_layer_rad_s for s in settings]),
-        forcing_rad_s=np.stack([f for f, _ in tables], axis=1),
-        forcing_dot_rad_s2=np.stack([fd for _, fd in tables], axis=1),
-    )
+    law = settings_controller(p, settings, plans, t_grid, plants.size)
+    assert law.c_per_s.shape == (3 * plants.size,)
     batch = simulate_batch(law, tile_plants(plants, len(settings)), options)
     n = plants.size
     for j, s in enumerate(settings):
@@ -94,19 +88,24 @@ def test_settings_batch_is_the_single_controller_plant_for_plant(paper_problem):
             p, plans[s.plan_margin], c_per_s=s.c_per_s, reaching_margin=s.reaching_margin,
             boundary_layer_rad_s=s.boundary_layer_rad_s), plants, options)
         cols = slice(j * n, (j + 1) * n)
-        np.testing.assert_array_equal(batch.theta_rad[:, cols], alone.theta_rad)
-        np.testing.assert_array_equal(batch.u_requested[:, cols], alone.u_requested)
+        np.testing.assert_allclose(batch.theta_rad[:, cols], alone.theta_rad, rtol=0,
+                                   atol=1e-9)
+        np.testing.assert_allclose(batch.u_requested[:, cols], alone.u_requested, rtol=1e-9,
+                                   atol=1e-12)
 
 
-def test_settings_batch_rejects_mismatched_shapes(paper_problem):
+def test_per_plant_parameters_are_checked(paper_problem):
     p = paper_problem
     plan = plan_trajectory(p, "time-optimal", 0.0)
-    with pytest.raises(SpecError, match="forcing_rad_s"):
-        SettingsBatchGSMC(p.plant, plan, 1e-3, -5.0, 5.0, np.array([30.0]), np.array([0.1]),
-                          np.array([2.0]), np.zeros((10, 2)), np.zeros((10, 1)))
-    with pytest.raises(SpecError, match="c and phi must be > 0"):
-        SettingsBatchGSMC(p.plant, plan, 1e-3, -5.0, 5.0, np.array([30.0]), np.array([0.1]),
-                          np.array([0.0]), np.zeros((10, 1)), np.zeros((10, 1)))
+    with pytest.raises(SpecError, match="per-plant parameters differ in length"):
+        ImprovedGSMC.from_problem(p, plan, c_per_s=np.array([30.0, 40.0]),
+                                  reaching_margin=np.array([0.1, 0.1, 0.1]))
+    with pytest.raises(SpecError, match="boundary_layer_rad_s"):
+        ImprovedGSMC.from_problem(p, plan, boundary_layer_rad_s=np.array([1.0, -1.0]))
+    law = ImprovedGSMC.from_problem(p, plan, forcing_table=(np.zeros((10, 2)),
+                                                            np.zeros((10, 2))))
+    with pytest.raises(SpecError, match="forcing_table` and the sample grid"):
+        law.reference_table(np.zeros(11))
 
 
 # --- scoring ---------------------------------------------------------------------------

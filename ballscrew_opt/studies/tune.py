@@ -20,12 +20,13 @@ time-optimal plan without margin) and below a fraction of 1/T_s. The search is
 coarse-to-fine: a coarse grid, then rounds of a local grid around the best
 settings with the steps halved (see docs/tuning.md).
 
-All plants of many settings run in one :func:`simulate_batch` call: a
-:class:`SettingsBatchGSMC` holds c, eta and phi per plant and a forcing table
-per plant. The random-disturbance plants then draw other (equally distributed)
-samples than a 24-plant run does, so the best few settings are simulated again
-exactly as ``bsopt simulate --plants vertices --trajectory time-optimal`` runs
-them, and only those verified numbers are reported.
+All plants of many settings run in one :func:`simulate_batch` call: one
+improved GSMC (:func:`settings_controller`) holds c, eta and phi per plant and a
+forcing table per plant -- the same law ``bsopt simulate`` runs, with its
+parameters per plant. The random-disturbance plants then draw other (equally
+distributed) samples than a 24-plant run does, so the best few settings are
+simulated again exactly as ``bsopt simulate --plants vertices --trajectory
+time-optimal`` runs them, and only those verified numbers are reported.
 """
 
 from __future__ import annotations
@@ -34,13 +35,12 @@ import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ballscrew_opt.control.sliding import ImprovedGSMC
-from ballscrew_opt.envelope import Envelope
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate_batch
 from ballscrew_opt.simulation.metrics import settling_time_s
@@ -55,98 +55,50 @@ from ballscrew_opt.trajectory import Trajectory
 MAX_PLANTS_PER_BATCH = 1536
 
 
-@dataclass(frozen=True, eq=False)
-class SettingsBatchGSMC:
-    """Eq (4) for m settings x n plants in one batch: c, eta, phi and f per setting.
+def settings_controller(
+    problem: Problem,
+    settings: Sequence[Setting],
+    plans: dict[float, Trajectory],
+    t_grid: np.ndarray,
+    n_plants: int,
+) -> ImprovedGSMC:
+    """The improved GSMC of m settings x n plants in one batch: one controller, per plant.
 
-    Duck-types :class:`~ballscrew_opt.control.sliding.SlidingModeController` for
-    :func:`~ballscrew_opt.simulation.batch.simulate_batch`. The batch holds m·n
-    plants, setting j driving plants j·n ... j·n + n - 1 (see :func:`tile_plants`).
-    The law is :meth:`SlidingModeController.law` term for term, with the
-    scalars c, eta, phi and f, f' broadcast per setting, so every plant sees the
-    same floating-point operations as under :class:`ImprovedGSMC` with its own
-    setting (tested).
+    Setting j drives plants j n ... j n + n - 1 (see :func:`tile_plants`): c, eta,
+    phi and the plan margin are arrays of shape (m n,), and each plant follows the
+    time-optimal plan of its setting's margin through a forcing table of shape
+    (N + 1, m n) on the simulation grid ``t_grid``. It is the controller
+    ``bsopt simulate`` builds for one setting (:class:`ImprovedGSMC.from_problem`),
+    with those parameters per plant (:class:`~ballscrew_opt.control.sliding.SlidingModeController`).
 
     Parameters
     ----------
-    plant : PlantBox
-        The box the controller believes in.
-    reference : Trajectory
-        One of the references (all share the target r); used for the recorded
-        reference history only.
-    sample_time_s : float
-        Zero-order-hold period, s.
-    u_min, u_max : float
-        Input limits, input units.
-    c_per_s, reaching_margin, boundary_layer_rad_s : ndarray, shape (m,)
-        c (1/s, > 0), eta (input units, >= 0) and phi (rad/s, > 0) of each setting.
-    forcing_rad_s, forcing_dot_rad_s2 : ndarray, shape (n_t, m)
-        f (rad/s) and f' (rad/s^2) of each setting on the simulation's sample grid.
-    saturate : bool, default True
+    problem : Problem
+    settings : sequence of Setting, length m
+        Each ``plan_margin`` a key of ``plans``; phi > 0.
+    plans : dict of float to Trajectory
+    t_grid : ndarray, shape (N + 1,), s
+    n_plants : int
+        n, the plants each setting drives.
     """
+    def per_plant(values):
+        return np.repeat(np.asarray(values, dtype=float), n_plants)
 
-    plant: object
-    reference: Trajectory
-    sample_time_s: float
-    u_min: float
-    u_max: float
-    c_per_s: np.ndarray
-    reaching_margin: np.ndarray
-    boundary_layer_rad_s: np.ndarray
-    forcing_rad_s: np.ndarray = field(repr=False)
-    forcing_dot_rad_s2: np.ndarray = field(repr=False)
-    saturate: bool = True
-
-    name = "improved-gsmc"
-
-    def __post_init__(self) -> None:
-        m = self.c_per_s.shape[0]
-        for key in ("c_per_s", "reaching_margin", "boundary_layer_rad_s"):
-            if getattr(self, key).shape != (m,):
-                raise SpecError(f"settings batch: `{key}` must have shape ({m},)")
-        for key in ("forcing_rad_s", "forcing_dot_rad_s2"):
-            if getattr(self, key).ndim != 2 or getattr(self, key).shape[1] != m:
-                raise SpecError(f"settings batch: `{key}` must have shape (n_t, {m})")
-        if not (np.all(self.c_per_s > 0) and np.all(self.boundary_layer_rad_s > 0)
-                and np.all(self.reaching_margin >= 0)):
-            raise SpecError("settings batch: c and phi must be > 0 and eta >= 0")
-        # (m, 1) columns broadcast over each setting's plants; built once, not per sample
-        for key in ("c_per_s", "reaching_margin", "boundary_layer_rad_s"):
-            object.__setattr__(self, f"_{key}_column", np.asarray(getattr(self, key))[:, None])
-        object.__setattr__(self, "_envelope", Envelope(self.plant, self.u_min, self.u_max))
-
-    @property
-    def n_settings(self) -> int:
-        return int(self.c_per_s.shape[0])
-
-    @property
-    def target_rad(self) -> float:
-        """r, rad."""
-        return self.reference.distance_rad
-
-    def reference_table(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(f, f') of every setting, shape (n_t, m); ``t_s`` is the simulation's grid."""
-        if self.forcing_rad_s.shape[0] != np.asarray(t_s).shape[0]:
-            raise SpecError("settings batch: forcing table and sample grid differ in length")
-        return self.forcing_rad_s, self.forcing_dot_rad_s2
-
-    def law(self, f, f_dot, theta, theta_dot):
-        """Requested input and s of every plant, shape (m·n,); f, f' have shape (m,)."""
-        m = self.n_settings
-        theta, theta_dot = theta.reshape(m, -1), theta_dot.reshape(m, -1)
-        c = self._c_per_s_column
-        s = theta_dot + c * (theta - self.target_rad) - np.reshape(f, (m, 1))
-        w = np.reshape(f_dot, (m, 1)) - c * theta_dot
-        tau_h = self._envelope.tau_high(w, theta_dot)
-        tau_l = self._envelope.tau_low(w, theta_dot)
-        centre = 0.5 * (tau_h + tau_l)
-        gain = 0.5 * (tau_h - tau_l) + self._reaching_margin_column
-        u = centre - gain * np.clip(s / self._boundary_layer_rad_s_column, -1.0, 1.0)
-        return u.reshape(-1), s.reshape(-1)
-
-    def limit(self, u: np.ndarray) -> np.ndarray:
-        """The applied input: clipped to [u_min, u_max] when ``saturate``."""
-        return np.clip(u, self.u_min, self.u_max) if self.saturate else u
+    f_cols, fd_cols = [], []
+    for s in settings:
+        f, fd = plans[s.plan_margin].forcing(t_grid, s.c_per_s)
+        f_cols.append(f)
+        fd_cols.append(fd)
+    f_tab = np.repeat(np.stack(f_cols, axis=1), n_plants, axis=1)
+    fd_tab = np.repeat(np.stack(fd_cols, axis=1), n_plants, axis=1)
+    return ImprovedGSMC.from_problem(
+        problem, plans[settings[0].plan_margin],
+        c_per_s=per_plant([s.c_per_s for s in settings]),
+        reaching_margin=per_plant([s.reaching_margin for s in settings]),
+        boundary_layer_rad_s=per_plant([s.boundary_layer_rad_s for s in settings]),
+        plan_margin=per_plant([s.plan_margin for s in settings]),
+        forcing_table=(f_tab, fd_tab),
+    )
 
 
 def sample_grid(sample_time_s: float, horizon_s: float) -> np.ndarray:
@@ -165,6 +117,7 @@ def tile_plants(plants: PlantSet, m: int) -> PlantSet:
         sinusoid_phase_rad=tile(plants.sinusoid_phase_rad),
         random_amplitude=tile(plants.random_amplitude), coulomb_level=tile(plants.coulomb_level),
         seed=plants.seed, labels=tuple(plants.labels) * m if plants.labels else (),
+        constant_load=tile(plants.constant_load),
     )
 
 
@@ -311,18 +264,7 @@ def evaluate_settings(
     for start in range(0, len(settings), per_batch):
         chunk = list(settings[start:start + per_batch])
         m = len(chunk)
-        f_cols, fd_cols = [], []
-        for s in chunk:
-            f, fd = plans[s.plan_margin].forcing(t_grid, s.c_per_s)
-            f_cols.append(f)
-            fd_cols.append(fd)
-        law = SettingsBatchGSMC(
-            plant=problem.plant, reference=plans[chunk[0].plan_margin], sample_time_s=ts,
-            u_min=u_min, u_max=u_max, c_per_s=np.array([s.c_per_s for s in chunk]),
-            reaching_margin=np.array([s.reaching_margin for s in chunk]),
-            boundary_layer_rad_s=np.array([s.boundary_layer_rad_s for s in chunk]),
-            forcing_rad_s=np.stack(f_cols, axis=1), forcing_dot_rad_s2=np.stack(fd_cols, axis=1),
-        )
+        law = settings_controller(problem, chunk, plans, t_grid, n)
         result = simulate_batch(law, tile_plants(plants, m), options)
         settle = settling_time_s(result.t_s, result.theta_rad, law.target_rad, tolerance_rad)
         settle = settle.reshape(m, n)
