@@ -25,7 +25,7 @@ from ballscrew_opt.problem_io import load_problem
 from ballscrew_opt.spec import Problem
 
 if TYPE_CHECKING:  # pragma: no cover - types only
-    from ballscrew_opt.sizing.evaluate import SizingResult
+    from ballscrew_opt.sizing.result import SizingResult
     from ballscrew_opt.solving import SolveReport
     from ballscrew_opt.studies.simulate import RunReport, Setting
     from ballscrew_opt.studies.summary import AdaptReport
@@ -371,7 +371,7 @@ def size_summary(result: SizingResult, top: int = 10) -> SizeSummary:
     top : int, default 10
         Ranked candidates to include.
     """
-    from ballscrew_opt.sizing.evaluate import CHECKS, MARGIN_CHECKS
+    from ballscrew_opt.sizing.result import CHECKS, MARGIN_CHECKS
 
     speed = tuple(c for c in CHECKS if c not in MARGIN_CHECKS)
     data = result.to_dict(top=top)

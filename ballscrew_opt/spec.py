@@ -311,6 +311,10 @@ class PlantArrays(_IntervalCentres):
 #: Relative tolerance of the concavity test of `input.torque_speed` (slopes
 #: computed from decimal data differ in their last digits).
 CURVE_CONCAVITY_RTOL = 1e-9
+#: Most points of `input.torque_speed`. A datasheet's curve needs a handful (the
+#: shipped ones have 3); the CasADi model has rows per interval x segment x vertex,
+#: so its build time grows with the points (201 points took 58 s, 1,001 > 300 s).
+MAX_CURVE_POINTS = 32
 
 
 def check_torque_speed(points) -> tuple[tuple[float, float], ...]:
@@ -330,6 +334,10 @@ def check_torque_speed(points) -> tuple[tuple[float, float], ...]:
     if len(pairs) < 2:
         raise SpecError(f"{key} has {len(pairs)} point(s); it needs at least 2 "
                         "[speed_rad_s, max_abs_u] pairs")
+    if len(pairs) > MAX_CURVE_POINTS:
+        raise SpecError(f"{key} has {len(pairs)} points; at most {MAX_CURVE_POINTS}: a "
+                        "datasheet curve needs a few (its corners), and the planners' cost "
+                        "grows with the points")
     out = []
     for i, pair in enumerate(pairs):
         if len(pair) != 2:
@@ -347,6 +355,13 @@ def check_torque_speed(points) -> tuple[tuple[float, float], ...]:
                 raise SpecError(f"{key}[{i}] ({_fmt(number)}) must be finite numbers")
             values.append(number)
         out.append((values[0], values[1]))
+    low, high = MAGNITUDE_RANGE
+    for i, (speed, limit) in enumerate(out):
+        # the last speed acts as a velocity limit, the limits as input limits
+        for what, value in (("speed", speed), ("limit", limit)):
+            if value and not low <= abs(value) <= high:
+                raise SpecError(f"{key}[{i}] {what} ({value:.3g}) must be 0 or of magnitude in "
+                                f"[{low:g}, {high:g}], the range the planners' numerics honour")
     if out[0][0] != 0.0:
         raise SpecError(f"{key}[0] starts at speed {out[0][0]!r} rad/s; the first point "
                         "must be at speed 0")

@@ -3,11 +3,13 @@
 One table for every place that prints a problem parameter with its unit (the
 report's parameter tables, Appendix A). A key not listed in :data:`UNITS` takes the
 unit its name ends in (:data:`UNIT_SUFFIXES`: ``_kg`` -> kg, ``_rad_s`` -> rad/s, ...);
-a key with neither is unitless ("–"). "u" is the problem's input unit (V on the
+a key with neither is unitless ("–", as are the ratios and text of
+:data:`UNITLESS`). "u" is the problem's input unit (V on the
 paper's rig, A or N·m for a current or torque command).
 
 Adding a field to a section of :class:`ballscrew_opt.spec.Problem`: give it a unit
-here unless its name carries it, and a meaning unless the name says it.
+here unless its name carries it (or list it in :data:`UNITLESS`), and a meaning
+unless the name says it; tests/test_report_units.py checks the units.
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ UNITS = {
     "distance_rad": "rad",
     "beta_min": "u·s²/rad", "beta_max": "u·s²/rad",
     "alpha_min": "u·s/rad", "alpha_max": "u·s/rad",
-    "disturbance_max": "u",
+    "disturbance_max": "u", "coulomb_min": "u", "coulomb_max": "u",
+    "constant_load_min": "u", "constant_load_max": "u",
+    "torque_speed": "(rad/s, u) points",
     "u_min": "u", "u_max": "u", "feedback_margin": "u",
     "c": "1/s", "sample_time_s": "s", "smc_gain_kd": "u·s/rad", "gsmc_lambda_per_s": "1/s",
     "reaching_margin": "u", "boundary_layer_rad_s": "rad/s",
@@ -28,7 +32,10 @@ UNITS = {
     "current_gain_min_a_v": "A/V", "current_gain_max_a_v": "A/V",
     "motor_power_w": "W", "lead_m": "m/rev", "screw_length_m": "m", "screw_diameter_m": "m",
     "nut_mass_kg": "kg", "encoder_counts_per_rev": "counts/rev", "dac_bits": "bits",
+    "incline_deg": "°",
 }
+#: Keys without a unit: text, or ratios.
+UNITLESS = frozenset({"input", "inertia_tolerance", "torque_gain_tolerance", "screw_efficiency"})
 #: What a parameter means, where the name does not say it.
 MEANINGS = {
     "distance_rad": "move r (motor angle)",
@@ -37,6 +44,11 @@ MEANINGS = {
     "beta_min": "β = J/g, lower bound (g: torque per unit input)", "beta_max": "β, upper bound",
     "alpha_min": "α = B/g, lower bound", "alpha_max": "α, upper bound",
     "disturbance_max": "D, bound on |d|",
+    "coulomb_min": "f_c, dry (Coulomb) friction, lower bound", "coulomb_max": "f_c, upper bound",
+    "constant_load_min": "L, known-sign constant load (> 0 opposes positive motion), lower bound",
+    "constant_load_max": "L, upper bound",
+    "distance_m": "move as nut travel (r = distance_m 2π / lead_m)",
+    "torque_speed": "torque–speed curve |u| ≤ L(|θ̇|) through the points",
     "u_min": "input limit, low", "u_max": "input limit, high",
     "feedback_margin": "input the planners leave to feedback",
     "c": "slope of the sliding line", "sample_time_s": "controller sample time (ZOH)",
@@ -54,6 +66,14 @@ MEANINGS = {
     "screw_length_m": "screw length", "screw_diameter_m": "screw diameter",
     "nut_mass_kg": "nut (load) mass", "encoder_counts_per_rev": "encoder resolution",
     "dac_bits": "D/A resolution over [u_min, u_max]",
+    "input": "what u is: voltage, current or torque",
+    "load_mass_min_kg": "translating mass (table + work + nut), lower bound",
+    "load_mass_max_kg": "translating mass, upper bound",
+    "inertia_tolerance": "relative uncertainty of the rotating inertia",
+    "torque_gain_tolerance": "relative uncertainty of the torque gain (torque input)",
+    "disturbance_torque_nm": "bound on the disturbance torque at the shaft",
+    "incline_deg": "angle to the horizontal, > 0 when the positive direction climbs",
+    "screw_efficiency": "screw efficiency (for the gravity load)",
 }
 #: Units read off a key's name when UNITS does not list it (longest suffix first).
 UNIT_SUFFIXES = (

@@ -91,6 +91,8 @@ def _target_time(path: Path, target: float, json_output: bool) -> None:
         else f"closed form: {required.closed_form_note}"
     )
     table_console().print(table)
+    if required.time_optimal_note:
+        typer.echo(f"time-optimal: {required.time_optimal_note}")
 
 
 def _console():
@@ -303,7 +305,7 @@ def size(
 
     from ballscrew_opt.sizing.assumptions import uncertainty_warning
     from ballscrew_opt.sizing.catalogue import load_catalogues
-    from ballscrew_opt.sizing.evaluate import size_axis
+    from ballscrew_opt.sizing.run import size_axis
 
     warning = uncertainty_warning(spec)
     if warning is not None:

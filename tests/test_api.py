@@ -138,7 +138,7 @@ def test_adapt_errors_name_parameters_not_flags():
 
 def test_size_summary_is_the_json_and_carries_the_table_columns():
     from ballscrew_opt import api
-    from ballscrew_opt.sizing.evaluate import MARGIN_CHECKS
+    from ballscrew_opt.sizing.result import MARGIN_CHECKS
 
     view = api.size_summary(bs.size(), top=5)
     cli = _cli_json("size", "--top", "5")

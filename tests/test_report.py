@@ -583,7 +583,7 @@ def _printed(cell: str, value) -> None:
 def sheet() -> dict:
     """The sheet computed apart from the report: a new sizing run of the same spec."""
     from ballscrew_opt.sizing.catalogue import load_catalogues
-    from ballscrew_opt.sizing.evaluate import size_axis
+    from ballscrew_opt.sizing.run import size_axis
     from ballscrew_opt.sizing.sheet import calculation_sheet
     from ballscrew_opt.sizing.spec import load_sizing_spec
 
@@ -668,8 +668,8 @@ def test_duty_cycle_table_when_the_spec_gives_one():
     (text,) = sheet_summary(sizing, APPENDICES)
     assert isinstance(text, Paragraph)
     regen = next(c for c in sizing["sheet"]["checks"] if c["check"] == "regen_energy")
-    assert regen["limit"] == 6.0  # drive.regen_energy_capacity_j of the spec
-    assert "against a drive absorption capacity of 6 J" in text.text
+    assert regen["limit"] == 10.0  # drive.regen_energy_capacity_j of the spec
+    assert "against a drive absorption capacity of 10 J" in text.text
 
 
 def test_the_default_report_has_no_adaptive_section(markdown, data):

@@ -19,20 +19,23 @@ from ballscrew_opt.errors import SpecError
 from ballscrew_opt.planning.exact import piecewise_move_times, solve_exact
 from ballscrew_opt.problem_io import problem_from_dict
 from ballscrew_opt.sizing.catalogue import catalogue_from_text, load_catalogues, motor_curves
-from ballscrew_opt.sizing.evaluate import axis_arrays, size_axis
+from ballscrew_opt.sizing.evaluate import axis_arrays
 from ballscrew_opt.sizing.problem import candidate_problem
+from ballscrew_opt.sizing.run import size_axis
 from ballscrew_opt.sizing.spec import load_sizing_spec
 from ballscrew_opt.spec import PlantArrays
 
 RPM = 2 * math.pi / 60
 
 
-def _problem(r, beta_min, beta_max, alpha_min, alpha_max, dist, u, eta, points, vmax=None):
+def _problem(r, beta_min, beta_max, alpha_min, alpha_max, dist, u, eta, points, vmax=None,
+             load=(0.0, 0.0)):
     doc = {
         "move": {"distance_rad": float(r)},
         "plant": {"beta_min": float(beta_min), "beta_max": float(beta_max),
                   "alpha_min": float(alpha_min), "alpha_max": float(alpha_max),
-                  "disturbance_max": float(dist)},
+                  "disturbance_max": float(dist), "constant_load_min": float(load[0]),
+                  "constant_load_max": float(load[1])},
         "input": {"u_min": -float(u), "u_max": float(u), "feedback_margin": float(eta),
                   "torque_speed": [[float(a), float(b)] for a, b in points]},
     }
@@ -140,16 +143,24 @@ def test_plan_scale_is_the_smallest_curve_fraction_that_meets_the_time(lift):
         speeds, torques, _ = candidate_curves(c)
         v_lim = float(result.columns["velocity_limit_rad_s"][i])
 
-        def t_at(scale, speeds=speeds, torques=torques, ax=ax, peak=peak, v_lim=v_lim):
+        def t_at(scale, speeds=speeds, torques=torques, ax=ax, peak=peak, v_lim=v_lim,
+                 sign=1.0):
             points = zip(speeds[0], scale * torques[0], strict=True)
-            return solve_exact(_problem(ax["distance_rad"][0], ax["beta_min"][0],
+            return solve_exact(_problem(sign * ax["distance_rad"][0], ax["beta_min"][0],
                                         ax["beta_max"][0], ax["alpha_min"][0],
                                         ax["alpha_max"][0], ax["disturbance_max"][0],
-                                        scale * peak, eta_frac * peak, points, v_lim)).t_f_s
+                                        scale * peak, eta_frac * peak, points, v_lim,
+                                        (ax["constant_load_min"][0],
+                                         ax["constant_load_max"][0]))).t_f_s
+
+        def t_worst(scale, t_at=t_at, r=ax["distance_rad"][0]):
+            # The vertical lift's up move and its down move (the load mirrored, as
+            # a move of -r): the curve fraction is the one the slower of them needs.
+            return max(t_at(scale, sign=1.0), t_at(scale, sign=-1.0))
 
         # at s the plan arrives in the required time; 1e-6 less curve is late
-        assert t_at(s) == pytest.approx(spec.move.move_time_s, rel=1e-9)
-        assert t_at(s * (1 - 1e-6)) > spec.move.move_time_s
+        assert t_worst(s) == pytest.approx(spec.move.move_time_s, rel=1e-9)
+        assert t_worst(s * (1 - 1e-6)) > spec.move.move_time_s
         checked += 1
     assert checked >= 4
 

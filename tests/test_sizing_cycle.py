@@ -113,7 +113,13 @@ def test_vertical_lift_cycle_sizes_and_holds_only_unbraked():
     # Down stroke: braking a descending load returns energy (regeneration > 0 there).
     down_brake = [p for p in sheet["cycle"] if p["segment"] == 2 and p["phase"] == "decelerate"]
     assert down_brake[0]["regen_energy_j"] > 0
-    assert r.columns["regen_energy_per_braking_j"][best] <= 6.0
+    assert r.columns["regen_energy_per_braking_j"][best] <= 10.0  # drive capacity of the spec
+    # Energy bound: lowering 4 kg by 0.3 m through the screw cannot give back more
+    # than the drive's share of the mechanical work the model charges the motor
+    # for holding it, 0.9 x m g h / eta_screw (kinetic energy is zero at both ends).
+    m_g_h = 4.0 * physics.GRAVITY_M_S2 * 0.3
+    down = [p for p in sheet["cycle"] if p["segment"] == 2]
+    assert 0 < sum(p["regen_energy_j"] for p in down) <= 0.9 * m_g_h / 0.9
 
 
 def test_regeneration_can_fail_and_names_energy_and_capacity():

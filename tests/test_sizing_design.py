@@ -20,7 +20,7 @@ from ballscrew_opt.sizing.design import (
     required_input_for_time,
     smallest_motor_by_method,
 )
-from ballscrew_opt.sizing.evaluate import size_axis
+from ballscrew_opt.sizing.run import size_axis
 from ballscrew_opt.sizing.spec import load_sizing_spec
 from ballscrew_opt.spec import InputLimits
 

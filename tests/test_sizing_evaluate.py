@@ -13,13 +13,13 @@ from ballscrew_opt.planning.exact import exact_plan
 from ballscrew_opt.sizing import physics
 from ballscrew_opt.sizing.catalogue import catalogue_from_text, load_catalogues
 from ballscrew_opt.sizing.evaluate import (
-    CHECKS,
     axis_arrays,
     candidate_grid,
     evaluate_candidates,
-    size_axis,
     speed_limits,
 )
+from ballscrew_opt.sizing.result import CHECKS
+from ballscrew_opt.sizing.run import size_axis
 from ballscrew_opt.sizing.spec import load_sizing_spec, sizing_spec_from_dict
 from ballscrew_opt.spec import PlantBox
 
@@ -227,20 +227,30 @@ def test_default_catalogue_sizing_is_feasible_and_checks_are_all_reported():
     assert all(result.failed_checks(int(k)) for k in rejected)
 
 
-def test_vertical_axis_adds_gravity_to_disturbance_and_hold():
+def test_vertical_axis_puts_gravity_in_the_constant_load_not_in_d():
     spec_h = sizing_spec_from_dict(TOY_SPEC)
     vertical = {**TOY_SPEC, "load": {**TOY_SPEC["load"], "orientation": "vertical"}}
     spec_v = sizing_spec_from_dict(vertical)
+    lossy = {**vertical, "drive": {**vertical["drive"], "efficiency": 0.9}}
+    spec_l = sizing_spec_from_dict(lossy)
     motors = catalogue_from_text(MOTORS_CSV, "motors.csv")
     screws = catalogue_from_text(SCREWS_CSV, "screws.csv")
     cands = candidate_grid(motors, screws)
-    h, v = axis_arrays(spec_h, cands), axis_arrays(spec_v, cands)
+    h, v, lo = axis_arrays(spec_h, cands), axis_arrays(spec_v, cands), axis_arrays(spec_l, cands)
     assert np.all(h["disturbance_max"] == 0)
-    # m g l / (2 pi eta) with 10 kg, lead 10 mm, eta = 1: 98.0665 * 0.01/2pi = 0.156079 N m.
-    expected = physics.force_to_torque_nm(10 * physics.GRAVITY_M_S2, cands["lead_m"], 1.0)
-    assert v["disturbance_max"] == pytest.approx(expected)
-    assert v["hold_torque"] == pytest.approx(expected)
-    assert v["disturbance_max"][cands["lead_m"] == 0.01][0] == pytest.approx(0.156079, rel=1e-5)
+    assert np.all(h["constant_load_min"] == 0) and np.all(h["constant_load_max"] == 0)
+    # Gravity is a known load of its own sign, not part of the symmetric D.
+    assert np.all(v["disturbance_max"] == h["disturbance_max"])
+    # m g l / 2 pi with 10 kg, lead 10 mm, eta = 1: 98.0665 * 0.01 / 2pi = 0.156079 N m.
+    weight_torque = 10 * 9.80665 * cands["lead_m"] / (2 * math.pi)
+    assert v["constant_load_min"] == pytest.approx(weight_torque, rel=1e-12)
+    assert v["constant_load_max"] == pytest.approx(weight_torque, rel=1e-12)
+    assert v["constant_load_max"][cands["lead_m"] == 0.01][0] == pytest.approx(0.156079, rel=1e-5)
+    assert v["hold_torque"] == pytest.approx(weight_torque, rel=1e-12)
+    # Through a screw of efficiency 0.9: lifting needs m g l / (2 pi 0.9), lowering
+    # gives back 0.9 m g l / 2 pi (the interval's two ends).
+    assert lo["constant_load_max"] == pytest.approx(weight_torque / 0.9, rel=1e-12)
+    assert lo["constant_load_min"] == pytest.approx(weight_torque * 0.9, rel=1e-12)
 
 
 def test_inertia_ratio_is_the_vendor_load_to_motor_ratio_by_hand():

@@ -50,13 +50,13 @@ import numpy as np
 from ballscrew_opt.envelope import Envelope
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.planning.checks import PlanTolerances, check_plan
+from ballscrew_opt.planning.scaling import problem_scales
 from ballscrew_opt.result import (
     STATUS_INFEASIBLE,
     STATUS_OPTIMAL,
     STATUS_SOLVER_FAILURE,
     PlanResult,
 )
-from ballscrew_opt.planning.scaling import problem_scales
 from ballscrew_opt.spec import Problem
 from ballscrew_opt.trajectory import PiecewiseConstantAcceleration, PiecewiseConstantJerk
 

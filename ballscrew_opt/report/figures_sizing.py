@@ -19,7 +19,7 @@ def lead_sweep_figure(curves, required_time_s: float, title: str = "",
     marks : dict, optional
         ``{"motor": str, "catalogue": (lead_m, time_s), "optimum": (lead_m, time_s)}``:
         the best candidate's catalogue lead and the lead that minimises its time,
-        drawn as points (from ``sizing_summary(...)["design"]["optimal_lead"]``).
+        drawn as points (from ``SizingResult.to_dict()["design"]["optimal_lead"]``).
 
     Returns
     -------

@@ -6,9 +6,13 @@
   mass as (l/2pi)^2 and the load forces as l/2pi).
 * :func:`required_input_for_time` -- for a plant problem with symmetric limits
   and a target time, the smallest |u| limit by the paper's closed form (eqs
-  22-23) and by the exact time-optimal plan.
+  22-23) and by the exact time-optimal plan
+  (:func:`ballscrew_opt.planning.exact.required_symmetric_limit`: dry friction,
+  constant load, velocity limit and torque-speed curve included).
 * :func:`smallest_motor_by_method` -- on a sizing result, the smallest motor
   that the paper's closed form accepts and the one the time-optimal plan accepts.
+* :func:`design_summary` -- both of them for a result's best candidate (the
+  ``design`` that :func:`ballscrew_opt.sizing.run.size_axis` attaches).
 """
 
 from __future__ import annotations
@@ -20,14 +24,9 @@ import numpy as np
 
 from ballscrew_opt.closed_form import required_input
 from ballscrew_opt.errors import InfeasibleError, SpecError
-from ballscrew_opt.sizing.evaluate import (
-    CHECKS,
-    PASS_TOLERANCE,
-    Candidates,
-    SizingResult,
-    evaluate_candidates,
-)
-from ballscrew_opt.sizing.kinematics import required_drive_time_optimal, symmetric_input_limit
+from ballscrew_opt.planning.exact import required_symmetric_limit
+from ballscrew_opt.sizing.evaluate import Candidates, evaluate_candidates
+from ballscrew_opt.sizing.result import CHECKS, PASS_TOLERANCE, SizingResult
 from ballscrew_opt.sizing.spec import SizingSpec
 from ballscrew_opt.spec import Problem
 
@@ -169,6 +168,9 @@ class RequiredInputs:
         U of the exact time-optimal plan, input units.
     closed_form_note : str
         Why the closed form has no answer (then ``closed_form`` is inf), else "".
+    time_optimal_note : str
+        When the time does not set ``time_optimal`` (the other direction's
+        breakaway does, and the move is faster than the target), why; else "".
     ratio : float
         time_optimal / closed_form (< 1: the true optimum allows a smaller motor;
         0 when the closed form has no answer).
@@ -178,6 +180,7 @@ class RequiredInputs:
     closed_form: float
     time_optimal: float
     closed_form_note: str = ""
+    time_optimal_note: str = ""
 
     @property
     def ratio(self) -> float:
@@ -191,6 +194,7 @@ class RequiredInputs:
             "time_optimal_over_closed_form": self.ratio if math.isfinite(self.closed_form)
             else None,
             "closed_form_note": self.closed_form_note,
+            "time_optimal_note": self.time_optimal_note,
         }
 
 
@@ -218,6 +222,7 @@ def required_input_for_time(problem: Problem, target_time_s: float) -> RequiredI
     p = problem.plant
     r = abs(problem.move.distance_rad)
     v_max = problem.limits.velocity_max_rad_s
+    curve = problem.input.torque_speed
     try:
         closed = required_input(
             problem.move.distance_rad, p, target_time_s, u.feedback_margin, v_max
@@ -225,17 +230,32 @@ def required_input_for_time(problem: Problem, target_time_s: float) -> RequiredI
         closed_note = ""
     except InfeasibleError as exc:  # the triangle's peak 2r/t exceeds v_max; the plan may not
         closed, closed_note = math.inf, str(exc)
-    drive = required_drive_time_optimal(
-        r, p.alpha_max / p.beta_max, p.alpha_min / p.beta_max, target_time_s, v_max
-    )
-    a = float(drive.accel_a0_rad_s2)
-    if not math.isfinite(a):
+    # The exact inverse: the dry friction, the constant load (mirrored on a reverse
+    # move), the velocity limit and the problem's torque-speed curve, held as it is
+    # (U only raises the flat limit), are all in the batched solver it inverts.
+    speeds = None if curve is None else [[float(x) for x, _ in curve]]
+    torques = None if curve is None else [[float(y) for _, y in curve]]
+    req = required_symmetric_limit(p, problem.move.distance_rad, target_time_s,
+                                   u.feedback_margin, v_max, speeds, torques)
+    exact = float(req.u_limit[0])
+    exact_note = ""
+    if bool(req.by_breakaway[0]):
+        exact_note = (
+            f"the limit is set by the return move's breakaway (u_min + feedback_margin must "
+            f"overcome the disturbance, the dry friction and the constant load the other way), "
+            f"not by the time: at it the move takes {float(req.move.t_f_s[0]):.6g} s")
+    if not math.isfinite(exact):
+        if target_time_s <= r / v_max:
+            raise InfeasibleError(
+                f"a move of {r:g} rad in {target_time_s:g} s needs more than "
+                f"limits.velocity_max_rad_s = {v_max:g} rad/s on average"
+            )
         raise InfeasibleError(
-            f"a move of {r:g} rad in {target_time_s:g} s needs more than "
-            f"limits.velocity_max_rad_s = {v_max:g} rad/s on average"
+            f"a move of {r:g} rad in {target_time_s:g} s is faster than the plan under "
+            "input.torque_speed allows with any u_max (the curve limits the input at "
+            "every speed)"
         )
-    exact = float(symmetric_input_limit(a, p.beta_max, p.disturbance_max, u.feedback_margin))
-    return RequiredInputs(target_time_s, closed, exact, closed_note)
+    return RequiredInputs(target_time_s, closed, exact, closed_note, exact_note)
 
 
 def smallest_motor_by_method(result: SizingResult) -> dict:
@@ -274,3 +294,40 @@ def smallest_motor_by_method(result: SizingResult) -> dict:
             "peak_torque_nm": float(peak[best]),
         }
     return out
+
+
+def design_summary(result: SizingResult) -> dict:
+    """The continuous design of a sizing result's best candidate (the JSON's ``design``).
+
+    Returns
+    -------
+    dict
+        ``smallest_motor`` (:func:`smallest_motor_by_method`) and, when some
+        candidate passes, ``optimal_lead`` of the best one (its motor, its screw
+        diameter, the lead that minimises the worst-case time and that time;
+        ``lead_fixed`` when ``drive.lead_m`` fixed the catalogue's lead; or
+        ``{"error": ...}`` when no lead in the range moves the load).
+    """
+    design: dict = {"smallest_motor": smallest_motor_by_method(result)}
+    if len(result.ranking) and result.motors is not None and result.screws is not None:
+        best = int(result.ranking[0])
+        motor = result.motors.row(int(result.candidates.motor_index[best]))
+        screw = result.screws.row(int(result.candidates.screw_index[best]))
+        try:
+            lead = optimal_lead(result.spec, motor, screw)
+            design["optimal_lead"] = {
+                "motor": motor["model"],
+                "screw_diameter_m": screw["nominal_diameter_m"],
+                "lead_m": lead.lead_m,
+                "worst_case_time_s": lead.worst_case_time_s,
+                "lead_range_m": list(lead.lead_range_m),
+                "at_bound": lead.at_bound,
+                "catalogue_lead_m": screw["lead_m"],
+                "catalogue_worst_case_time_s": float(
+                    result.columns["worst_case_time_s"][best]),
+                # drive.lead_m fixed the lead: the study says what a free lead would give.
+                "lead_fixed": result.spec.drive.lead_m is not None,
+            }
+        except InfeasibleError as exc:
+            design["optimal_lead"] = {"error": str(exc)}
+    return design

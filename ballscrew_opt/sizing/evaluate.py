@@ -24,72 +24,27 @@ screw + coupling + max load mass reflected, over the rotor; see
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from ballscrew_opt.envelope import edge_piece_arrays
-from ballscrew_opt.errors import InfeasibleError
-from ballscrew_opt.planning.exact import _g2_array, bang_bang_move_times, piecewise_move_times
+from ballscrew_opt.axis import gravity_load
+from ballscrew_opt.envelope import tau_high
+from ballscrew_opt.planning.exact import move_times, required_symmetric_limit
 from ballscrew_opt.sizing import physics
-from ballscrew_opt.sizing.catalogue import Catalogue, motor_curves, screws_of_lead
-from ballscrew_opt.sizing.kinematics import (
-    bang_bang_edges,
-    closed_form_required_input,
-    closed_form_times,
-    required_drive_time_optimal,
-    symmetric_input_limit,
-)
+from ballscrew_opt.sizing.catalogue import Catalogue, motor_curves
+from ballscrew_opt.sizing.kinematics import closed_form_required_input, closed_form_times
+from ballscrew_opt.sizing.result import CHECKS, MARGIN_CHECKS, PASS_TOLERANCE, SizingResult
 from ballscrew_opt.sizing.spec import SizingSpec
+from ballscrew_opt.spec import PlantArrays
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 SECONDS_PER_HOUR = 3600.0
-#: A check passes when its utilisation is <= 1 + this (rounding of the bisections).
-PASS_TOLERANCE = 1e-9
 #: Candidates per vectorised block (progress is reported between blocks).
 CHUNK = 4096
-
-CHECKS = (
-    "move_time",
-    "peak_torque",
-    "rms_torque",
-    "motor_speed",
-    "critical_speed",
-    "dn_value",
-    "linear_speed",
-    "buckling",
-    "static_load",
-    "life",
-    "inertia_ratio",
-    "rated_speed",
-    "regen_energy",
-    "regen_power",
-)
-CHECK_DESCRIPTIONS = {
-    "move_time": "worst-case robust move time / required move time",
-    "peak_torque": "peak torque needed for the required time (incl. feedback share) / peak torque",
-    "rms_torque": "safety x RMS torque over the cycle / rated torque",
-    "motor_speed": "peak speed / motor maximum speed",
-    "critical_speed": "peak speed / (safety x screw critical speed)",
-    "dn_value": "d_m x n / DN limit (d_m: ball-centre diameter)",
-    "linear_speed": "peak linear speed / axis speed limit",
-    "buckling": "peak axial load / (safety x Euler buckling load)",
-    "static_load": "static safety x peak axial load / static load rating C0a",
-    "life": "required life / L10 life",
-    "inertia_ratio": "load-to-motor inertia ratio (screw + coupling + max load mass reflected, "
-                     "no rotor, no inertia tolerance) / guideline",
-    "rated_speed": "RMS speed over the cycle / motor rated speed (continuous duty)",
-    "regen_energy": "regenerative energy of one braking move / drive absorption capacity",
-    "regen_power": "average regenerative power over the cycle / braking resistor rating",
-}
-#: Speed checks sit at exactly 1 whenever the operating plan cruises at its limit
-#: (the smallest-torque plan uses all the speed it may), so the "margin" objective
-#: ranks by the other checks.
-MARGIN_CHECKS = tuple(
-    c for c in CHECKS if c not in ("motor_speed", "critical_speed", "dn_value", "linear_speed")
-)
 
 MOTOR_FIELDS = (
     "rated_power_w", "rated_torque_nm", "peak_torque_nm", "rotor_inertia_kgm2",
@@ -192,7 +147,10 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
     -------
     dict of ndarray, shape (n,)
         ``beta_min, beta_max, alpha_min, alpha_max, disturbance_max`` (N m per unit
-        command), ``inertia_min_kgm2, inertia_max_kgm2, damping_min_nms_rad,
+        command), ``constant_load_min, constant_load_max`` (gravity, N m of command:
+        :func:`ballscrew_opt.axis.gravity_load`), ``box`` (all of them as a
+        :class:`~ballscrew_opt.spec.PlantArrays`, forward-written),
+        ``inertia_min_kgm2, inertia_max_kgm2, damping_min_nms_rad,
         damping_max_nms_rad, hold_torque``, the load
         inertia ``load_inertia_kgm2`` (:func:`load_inertia_kgm2`), the constant axial
         force ``axial_force_const_n`` and ``distance_rad`` (of ``[move]``).
@@ -201,11 +159,16 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
     m_lo = load.mass_min_kg if mass_min_kg is None else mass_min_kg
     m_hi = load.mass_max_kg if mass_max_kg is None else mass_max_kg
     lead = c["lead_m"]
-    gain_min = 1.0 - drive.torque_gain_tolerance
+    gain_min, gain_max = 1.0 - drive.torque_gain_tolerance, 1.0 + drive.torque_gain_tolerance
     weight = m_hi * physics.GRAVITY_M_S2
-    gravity = weight if load.orientation == "vertical" else 0.0
-    static_force = load.external_force_n + gravity
-    const_force = static_force + load.friction_coefficient * weight
+    # Gravity is a known-sign constant load (the one formula, ballscrew_opt.axis), not
+    # part of the symmetric disturbance bound: a vertical axis lifts on its forward
+    # move and lowers on its back move, each planned with its own edges.
+    load_min, load_max = gravity_load(m_lo, m_hi, lead, load.incline_deg, drive.efficiency,
+                                      gain_min, gain_max)
+    # The unknown-sign part: guide friction, the external force, preload drag and the
+    # drive's disturbance torque (all bounded in magnitude, either sign).
+    const_force = load.external_force_n + load.friction_coefficient * weight
     load_torque = (
         physics.force_to_torque_nm(const_force, lead, drive.efficiency)
         + physics.preload_torque_nm(drive.preload_n, lead, c["nominal_diameter_m"])
@@ -224,16 +187,23 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
         screw_damping_max_nms_rad=drive.screw_damping_max_nms_rad,
         guide_damping_min_ns_m=load.guide_damping_min_ns_m,
         guide_damping_max_ns_m=load.guide_damping_max_ns_m,
-        gain_min=gain_min, gain_max=1.0 + drive.torque_gain_tolerance,
+        gain_min=gain_min, gain_max=gain_max,
         disturbance_torque_nm=load_torque,
     )
+    load_min, load_max = (np.broadcast_to(x, np.shape(lead)) for x in (load_min, load_max))
     return {
+        "box": PlantArrays(box["beta_min"], box["beta_max"], box["alpha_min"], box["alpha_max"],
+                           box["disturbance_max"], 0.0, 0.0, load_min, load_max),
         "beta_min": box["beta_min"],
         "beta_max": box["beta_max"],
         "alpha_min": box["alpha_min"],
         "alpha_max": box["alpha_max"],
         "disturbance_max": box["disturbance_max"],
-        "hold_torque": physics.force_to_torque_nm(static_force, lead, drive.efficiency) / gain_min,
+        "constant_load_min": load_min,
+        "constant_load_max": load_max,
+        # Holding at rest: the external force and the load's largest pull (command, N m).
+        "hold_torque": (physics.force_to_torque_nm(load.external_force_n, lead, drive.efficiency)
+                        / gain_min + np.maximum(load_max, -load_min)),
         "inertia_min_kgm2": box["inertia_min_kgm2"],
         "inertia_max_kgm2": box["inertia_max_kgm2"],
         "damping_min_nms_rad": box["damping_min_nms_rad"] + np.zeros_like(lead),
@@ -291,101 +261,67 @@ def _segment_masses(spec: SizingSpec, seg) -> tuple[float, float]:
     return lo, hi
 
 
-def _move_kinematics(spec, c, ax, r, t_req, eta, u_high, v_lim, curve=None):
+def _move_kinematics(spec, c, ax, r, t_req, eta, u_high, v_lim, curve=None, direction=1.0):
     """Worst-case times and the checked profile's phases of one move (arrays).
 
     ``curve`` = (speeds_rad_s, torques_nm), shape (n, 3) each, plans under the
     torque-speed curve (``margins.torque_speed = "curve"``); None: flat limits.
+    ``direction`` -1 is a back move (down on a vertical axis): the box's constant
+    load is mirrored (:func:`ballscrew_opt.planning.exact.move_times`). Every exact
+    time and the plan come from the one batched solver and its inverse.
     """
-    dist, beta_max = ax["disturbance_max"], ax["beta_max"]
-    a0, k, brake_a0, mk = bang_bang_edges(
-        beta_max, ax["alpha_min"], ax["alpha_max"], dist, -u_high, u_high
-    )
-    movable = a0 > 0
-    if curve is None:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t_exact, _ = bang_bang_move_times(
-                r, np.where(movable, a0, 1.0), k, np.where(movable, brake_a0, -1.0), mk, v_lim
-            )
-    else:
-        # The robust worst case under the curve: u in +-(L(|v|) - eta), clipped to
-        # +-(T_peak - eta), by the vectorised piecewise exact solver.
-        speeds, torques = curve
-        t_exact = _curve_moves(ax, r, v_lim, speeds, torques, np.ones(len(r)), eta).t_f_s
+    box = ax["box"]
+    forward = box if direction > 0 else box.mirrored()
+    signed_r = direction * r
+    speeds, torques = curve if curve is not None else (None, None)
+    # The robust worst case: u in +-(T_peak - eta) (under the curve: +-(L(|v|) - eta),
+    # clipped to that), by the batched exact solver.
+    worst = move_times(box, signed_r, -u_high, u_high, v_lim, speeds,
+                       None if curve is None else torques - eta[:, None])
     out = {
-        "t_worst": np.where(movable, t_exact, np.inf),
-        "t_closed": closed_form_times(r, beta_max, ax["alpha_max"], dist, -u_high, u_high, v_lim),
-        "u_closed": closed_form_required_input(r, beta_max, ax["alpha_max"], dist, t_req, eta,
-                                               v_lim),
+        "t_worst": worst.t_f_s,
+        "t_closed": closed_form_times(r, forward, -u_high, u_high, v_lim),
+        "u_closed": closed_form_required_input(r, forward, t_req, eta, v_lim),
     }
     profile = spec.move.profile
-    # The plan: the smallest U that meets the required time (also timed for the others,
-    # whose checks report it beside the given profile's torque).
-    capped = required_drive_time_optimal(r, k, mk, t_req, v_lim)
-    free = required_drive_time_optimal(r, k, mk, t_req)
-    use_cap = np.isfinite(capped.accel_a0_rad_s2)
-
-    def pick(name):
-        return np.where(use_cap, getattr(capped, name), getattr(free, name))
-
-    drive_a = pick("accel_a0_rad_s2")
-    out["u_plan"] = symmetric_input_limit(drive_a, beta_max, dist, eta)
-    out["curve_scale"] = np.full(len(r), np.nan)
-    if profile == "plan" and curve is not None:
-        # Under the curve: the smallest fraction s of the whole curve (s T_peak at rest,
-        # s L(v) at speed, the feedback share eta kept beside it) whose plan arrives in
-        # time. Where even infinite torque cannot (use_cap false), the flat free plan
-        # stays, so that the speed checks name the limit in the way.
-        speeds, torques = curve
-        peak = torques[:, 0]
-        v_peak = pick("peak_velocity_rad_s").copy()
-        t_acc, t_cru, t_brk = (pick(n).copy() for n in ("accelerate_s", "cruise_s", "brake_s"))
-        w_acc = v_peak / drive_a
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rev_acc = drive_a * w_acc**2 * _g2_array(k * w_acc) / (2 * math.pi)
-            rev_brk = drive_a * w_acc**2 * _g2_array(-mk * w_acc) / (2 * math.pi)
-            a_acc, a_dec = drive_a.copy(), drive_a + mk * v_peak
-            int_acc = drive_a * v_peak - 0.5 * k * v_peak**2  # integral of a dv = of a^2 dt
-            int_brk = drive_a * v_peak + 0.5 * mk * v_peak**2
-        if use_cap.any():
-            scale, move = _curve_plan(ax, r, t_req, v_lim, speeds, torques, eta,
-                                      out["u_plan"] / peak, use_cap)
-            u = out["u_plan"].copy()
-            u[use_cap] = scale * peak[use_cap]
-            out["u_plan"] = u
-            out["curve_scale"][use_cap] = scale
-            vp = move.peak_velocity_rad_s
-            v_peak[use_cap] = vp
-            t_acc[use_cap], t_cru[use_cap], t_brk[use_cap] = (move.accelerate_s, move.cruise_s,
-                                                              move.brake_s)
-            rev_acc[use_cap] = move.accelerate_rad / (2 * math.pi)
-            rev_brk[use_cap] = move.brake_rad / (2 * math.pi)
-            a_acc[use_cap] = move.accelerate.rate_max(vp)
-            a_dec[use_cap] = move.brake.rate_max(vp)
-            int_acc[use_cap] = move.accelerate.rate_integral(vp)
-            int_brk[use_cap] = move.brake.rate_integral(vp)
-        out["int_a2_acc"], out["int_a2_brk"] = int_acc, int_brk
-        ramp = out["u_plan"] - eta
-        cruise = ax["alpha_max"] * v_peak + dist
-        out["envelope_sq"] = ramp**2 * (t_acc + t_brk) + cruise**2 * t_cru
-        out["speed_sq"] = v_peak**2 * (t_acc + t_brk) / 3.0 + v_peak**2 * t_cru
-    elif profile == "plan":
-        v_peak = pick("peak_velocity_rad_s")
-        t_acc, t_cru, t_brk = pick("accelerate_s"), pick("cruise_s"), pick("brake_s")
-        w_acc = v_peak / drive_a
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rev_acc = drive_a * w_acc**2 * _g2_array(k * w_acc) / (2 * math.pi)
-            rev_brk = drive_a * w_acc**2 * _g2_array(-mk * w_acc) / (2 * math.pi)
-        a_acc, a_dec = drive_a, drive_a + mk * v_peak  # each phase at its peak (conservative)
-        # The plan rides the envelope at U - eta (eta is a peak allowance, not a load).
-        ramp = out["u_plan"] - eta
-        cruise = ax["alpha_max"] * v_peak + dist
+    # The plan: the smallest U that meets the required time (also timed for the other
+    # profiles, whose checks report it beside the given profile's torque). Under the
+    # curve (plan profile): the smallest fraction s of the whole curve (s T_peak at
+    # rest, s L(v) at speed, the feedback share eta kept beside it). Where even
+    # infinite torque cannot meet the time under v_lim, the flat plan without the
+    # speed limit, so that the speed checks name the limit in the way.
+    under_curve = profile == "plan" and curve is not None
+    plan = required_symmetric_limit(box, signed_r, t_req, eta, v_lim,
+                                    speeds if under_curve else None,
+                                    torques if under_curve else None, scale_curve=True)
+    phases = _plan_phases(plan)
+    late = ~np.isfinite(plan.u_limit)
+    if late.any():
+        free = _plan_phases(required_symmetric_limit(
+            _take_box(box, late), signed_r[late], np.broadcast_to(t_req, r.shape)[late],
+            eta[late]))
+        for name, column in phases.items():
+            column[late] = free[name]
+    u_plan = phases["u_limit"]
+    out["u_plan"] = u_plan
+    out["curve_scale"] = plan.curve_scale
+    v_peak = phases["peak_velocity_rad_s"]
+    t_acc, t_cru, t_brk = phases["accelerate_s"], phases["cruise_s"], phases["brake_s"]
+    if profile == "plan":
+        a_acc, a_dec = phases["a_acc"], phases["a_dec"]  # each phase at its peak
+        out["int_a2_acc"], out["int_a2_brk"] = phases["int_a2_acc"], phases["int_a2_brk"]
+        rev_acc = phases["accelerate_rad"] / (2 * math.pi)
+        rev_brk = phases["brake_rad"] / (2 * math.pi)
+        # The plan rides the envelope at U - eta (eta is a peak allowance, not a load);
+        # cruising it needs the envelope's tau_h at its speed (drag, D and the load).
+        ramp = u_plan - eta
+        cruise = tau_high(forward, 0.0, v_peak, 1.0)
         out["envelope_sq"] = ramp**2 * (t_acc + t_brk) + cruise**2 * t_cru
         # omega^2 integral: the speed ramps are not linear in time; (v^2/3) t is close.
         out["speed_sq"] = v_peak**2 * (t_acc + t_brk) / 3.0 + v_peak**2 * t_cru
     else:
         ta = spec.move.accel_time_s if profile == "trapezoid" else 0.5 * t_req
-        v_peak = np.broadcast_to(r / (t_req - ta), np.shape(drive_a)).astype(float)
+        v_peak = np.broadcast_to(r / (t_req - ta), np.shape(u_plan)).astype(float)
         a_acc = a_dec = v_peak / ta
         t_acc = t_brk = np.full_like(v_peak, ta)
         t_cru = np.full_like(v_peak, t_req - 2 * ta)
@@ -397,12 +333,24 @@ def _move_kinematics(spec, c, ax, r, t_req, eta, u_high, v_lim, curve=None):
     return out
 
 
-#: Relative width at which the bisection on the curve scale s stops (the plan's
-#: torque is then known to ~1e-12 relative, far below any catalogue digit).
-CURVE_SCALE_RTOL = 1e-12
-#: Doublings tried to bracket the curve scale above the flat plan's (2^40: any
-#: requirement a catalogue motor could meet is inside).
-CURVE_SCALE_DOUBLINGS = 40
+def _take_box(box: PlantArrays, index) -> PlantArrays:
+    """The boxes of a subset of the candidates."""
+    return PlantArrays(*(np.broadcast_to(np.asarray(getattr(box, f.name), dtype=float),
+                                         np.shape(index))[index]
+                         for f in dataclasses.fields(PlantArrays)))
+
+
+def _plan_phases(plan) -> dict[str, np.ndarray]:
+    """The numbers of a plan (:class:`~ballscrew_opt.planning.exact.RequiredLimit`) the
+    checks use, as writable arrays."""
+    move = plan.move
+    out = {name: np.array(getattr(move, name), dtype=float) for name in (
+        "peak_velocity_rad_s", "accelerate_s", "cruise_s", "brake_s", "accelerate_rad",
+        "brake_rad")}
+    out["u_limit"] = np.array(plan.u_limit, dtype=float)
+    out["a_acc"], out["a_dec"] = move.peak_rates()
+    out["int_a2_acc"], out["int_a2_brk"] = move.acceleration_square_integrals()
+    return out
 
 
 def candidate_curves(c: Candidates):
@@ -419,58 +367,6 @@ def curve_torque_nm(speeds_rad_s, torques_nm, speed_rad_s):
     y0, y1 = torques_nm[:, 1], torques_nm[:, 2]
     frac = np.clip((v - x0) / (x1 - x0), 0.0, 1.0)
     return np.where(v <= x0, torques_nm[:, 0], y0 + (y1 - y0) * frac)
-
-
-def _curve_moves(ax, r, v_lim, speeds, torques, scale, eta):
-    """Exact moves with the limits scale x (peak, curve) minus eta (arrays, or a subset)."""
-    peak = torques[:, 0]
-    high = scale * peak - eta
-    acc, brk = edge_piece_arrays(ax["beta_max"], ax["alpha_max"], ax["alpha_min"],
-                                 ax["disturbance_max"], -high, high, speeds,
-                                 scale[:, None] * torques - eta[:, None])
-    return piecewise_move_times(r, acc, brk, v_lim)
-
-
-def _curve_plan(ax, r, t_req, v_lim, speeds, torques, eta, scale_lo, use):
-    """The smallest scale s of the curve whose exact move meets ``t_req`` (where ``use``).
-
-    Time falls as s grows; ``scale_lo`` (the flat plan's U / T_peak) is below the
-    answer, since the curve never exceeds the peak torque. Doubling brackets it,
-    bisection narrows it to :data:`CURVE_SCALE_RTOL`; the move at the upper end
-    (which arrives in time) is returned.
-    """
-    n = len(r)
-    sub = {k: np.asarray(v)[use] for k, v in ax.items()
-           if k in ("beta_max", "alpha_max", "alpha_min", "disturbance_max")}
-    rs, vl, tq, sp, et = r[use], v_lim[use], torques[use], speeds[use], eta[use]
-    tr = np.broadcast_to(t_req, (n,))[use] if np.ndim(t_req) else np.full(len(rs), t_req)
-    lo = np.maximum(scale_lo[use], et / tq[:, 0])
-    hi = lo * (1.0 + 1e-9) + 1e-300
-    active = np.arange(len(rs))
-    for _ in range(CURVE_SCALE_DOUBLINGS):
-        if active.size == 0:
-            break
-        t = _curve_moves({k: v[active] for k, v in sub.items()}, rs[active], vl[active],
-                         sp[active], tq[active], hi[active], et[active]).t_f_s
-        late = ~(t <= tr[active])
-        lo[active[late]] = hi[active[late]]
-        hi[active[late]] *= 2.0
-        active = active[late]
-    hi[active] = np.inf  # not reached: the requirement needs more than 2^40 x the curve
-    active = np.flatnonzero(np.isfinite(hi))
-    for _ in range(80):
-        active = active[hi[active] - lo[active] > CURVE_SCALE_RTOL * hi[active]]
-        if active.size == 0:
-            break
-        mid = 0.5 * (lo[active] + hi[active])
-        t = _curve_moves({k: v[active] for k, v in sub.items()}, rs[active], vl[active],
-                         sp[active], tq[active], mid, et[active]).t_f_s
-        late = ~(t <= tr[active])
-        lo[active[late]] = mid[late]
-        hi[active[~late]] = mid[~late]
-    finite = np.isfinite(hi)
-    move = _curve_moves(sub, rs, vl, sp, tq, np.where(finite, hi, lo), et)
-    return np.where(finite, hi, np.inf), move
 
 
 def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
@@ -505,13 +401,16 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
     regen_by_move = []
     regen_total, peak_power = zero, zero
     cache: dict = {}
+    hold_torque = None
     for k_seg, seg in enumerate(spec.segments()):
         if not seg.is_move:
             cycle_s += seg.time_s
             if seg.hold == "servo":
-                m_hi = spec.load.mass_max_kg
-                static = load.external_force_n + (m_hi * g if vertical else 0.0)
-                hold = physics.force_to_torque_nm(static, lead, drive.efficiency) / gain_min
+                # The external force and the constant load (gravity) of the [load]
+                # masses, from the same box the moves are planned with.
+                if hold_torque is None:
+                    hold_torque = axis_arrays(spec, c)["hold_torque"]
+                hold = hold_torque
                 rms_sq = rms_sq + hold**2 * seg.time_s
             else:
                 hold = zero
@@ -521,11 +420,13 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
                            "regen_energy_j": zero})
             continue
         m_lo, m_hi = _segment_masses(spec, seg)
-        key = (seg.stroke_m, seg.time_s, m_lo, m_hi)
+        # Up and down moves of a vertical axis see the load mirrored: planned apart.
+        key = (seg.stroke_m, seg.time_s, m_lo, m_hi, seg.direction if vertical else 1)
         if key not in cache:
             ax = axis_arrays(spec, c, m_lo, m_hi)
             r = seg.stroke_m * 2.0 * math.pi / lead
-            kin = _move_kinematics(spec, c, ax, r, seg.time_s, eta, u_high, v_lim, curve)
+            kin = _move_kinematics(spec, c, ax, r, seg.time_s, eta, u_high, v_lim, curve,
+                                   seg.direction)
             cache[key] = (ax, r, kin)
         ax, r, kin = cache[key]
         if first is None:
@@ -545,14 +446,17 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         # (down), friction, the external force, viscous guide and preload drag oppose
         # the motion; torques at the motor with the screw efficiency dividing the
         # force torques, J at its maximum (heaviest mass, inertia tolerance).
+        # Gravity's torque is the box's constant load (lifting, m g l / (2 pi eta), at
+        # the shaft: g_min x L_max), on both moves (the vendors' conservative rule).
         s = seg.direction
         weight = m_hi * g
         grav_n = weight if vertical else 0.0
+        grav_torque = gain_min * ax["constant_load_max"]
         v_lin = v_peak * to_linear
         f_resist = load.friction_coefficient * weight + load.external_force_n \
             + load.guide_damping_max_ns_m * v_lin
         f_ext = grav_n + s * f_resist  # force the screw must push with (+ = forward/up)
-        t_ext = (physics.force_to_torque_nm(f_ext, lead, drive.efficiency)
+        t_ext = (grav_torque + s * physics.force_to_torque_nm(f_resist, lead, drive.efficiency)
                  + s * (preload_torque + drive.disturbance_torque_nm
                         + (drive.motor_damping_max_nms_rad + drive.screw_damping_max_nms_rad)
                         * v_peak))
@@ -586,8 +490,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
             # speed). Integral of T^2 over a phase of duration T_p and distance X_p:
             # J^2 (integral of a dv) + 2 J (integral of c dv) + c0^2 T_p + 2 c0 b X_p
             # exactly, plus b^2 (integral of v^2 dt) bounded by b^2 v_pk X_p.
-            t_ext0 = (physics.force_to_torque_nm(
-                grav_n + s * (load.friction_coefficient * weight + load.external_force_n),
+            t_ext0 = (grav_torque + s * physics.force_to_torque_nm(
+                load.friction_coefficient * weight + load.external_force_n,
                 lead, drive.efficiency) + s * (preload_torque + drive.disturbance_torque_nm))
             c0, c_pk = s * t_ext0, s * t_ext  # in the move's own direction
             b_v = np.where(v_peak > 0, (c_pk - c0) / np.where(v_peak > 0, v_peak, 1.0), 0.0)
@@ -713,6 +617,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "alpha_min": ax["alpha_min"],
         "alpha_max": ax["alpha_max"],
         "disturbance_max_nm": ax["disturbance_max"],
+        "constant_load_min_nm": ax["constant_load_min"],
+        "constant_load_max_nm": ax["constant_load_max"],
         "inertia_min_kgm2": ax["inertia_min_kgm2"],
         "inertia_max_kgm2": ax["inertia_max_kgm2"],
         "damping_min_nms_rad": ax["damping_min_nms_rad"],
@@ -725,126 +631,6 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
     return out
 
 
-@dataclass(frozen=True)
-class SizingResult:
-    """Checks of every candidate, the feasible ones ranked.
-
-    Attributes
-    ----------
-    spec : SizingSpec
-    candidates : Candidates
-    columns : dict of str -> ndarray, shape (n,)
-        Numbers per candidate (``worst_case_time_s``, ``rms_torque_nm``, ...) and
-        ``util_<check>`` for each of :data:`CHECKS`.
-    utilisation : ndarray, shape (n, len(CHECKS))
-    passes : ndarray of bool, shape (n,)
-        Every check passes.
-    ranking : ndarray of int
-        Indices of the passing candidates, best first.
-    motors, screws : Catalogue or None
-        For names in tables.
-    """
-
-    spec: SizingSpec
-    candidates: Candidates
-    columns: dict[str, np.ndarray]
-    utilisation: np.ndarray
-    passes: np.ndarray
-    ranking: np.ndarray
-    motors: Catalogue | None = None
-    screws: Catalogue | None = None
-
-    def name(self, i: int) -> str:
-        """"motor + screw" of candidate i."""
-        mi, si = int(self.candidates.motor_index[i]), int(self.candidates.screw_index[i])
-        motor = self.motors.model[mi] if self.motors is not None and mi >= 0 else f"motor {i}"
-        screw = self.screws.model[si] if self.screws is not None and si >= 0 else f"screw {i}"
-        return f"{motor} + {screw}"
-
-    def to_dict(self, top: int = 10, with_design: bool = True) -> dict:
-        """The result as plain data: exactly what ``bsopt size --json --top TOP`` prints.
-
-        See :func:`ballscrew_opt.sizing.summary.sizing_summary`.
-        """
-        from ballscrew_opt.sizing.summary import sizing_summary
-
-        return sizing_summary(self, top=top, with_design=with_design)
-
-    def failed_checks(self, i: int) -> list[tuple[str, float]]:
-        """(check, utilisation) of every failed check of candidate i, worst first."""
-        row = self.utilisation[i]
-        failed = [(CHECKS[j], float(row[j])) for j in np.argsort(-row)
-                  if row[j] > 1.0 + PASS_TOLERANCE]
-        return failed
-
-    def failure_summary(self) -> list[dict]:
-        """Per check: how many candidates fail it and the nearest miss, most often first."""
-        out = []
-        for j, check in enumerate(CHECKS):
-            fails = self.utilisation[:, j] > 1.0 + PASS_TOLERANCE
-            if fails.any():
-                out.append({
-                    "check": check,
-                    "failed": int(fails.sum()),
-                    "nearest_miss_utilisation": float(self.utilisation[fails, j].min()),
-                })
-        return sorted(out, key=lambda d: (-d["failed"], d["nearest_miss_utilisation"]))
-
-    def infeasible_message(self) -> str | None:
-        """Why no candidate passes, or None when some do."""
-        if self.passes.any():
-            return None
-        summary = self.failure_summary()
-        top = summary[0]
-        u = top["nearest_miss_utilisation"]
-        by = "unbounded" if not math.isfinite(u) else f"{(u - 1) * 100:.1f} % over"
-        message = (
-            f"no candidate passes all checks ({len(self.passes)} tried); `{top['check']}` failed "
-            f"most often ({top['failed']} of {len(self.passes)}), nearest miss at utilisation "
-            f"{u:.3g} ({by}; {CHECK_DESCRIPTIONS[top['check']]})"
-        )
-        quantities = {"regen_energy": ("regen_energy_per_braking_j", "regen_energy_capacity_j",
-                                       "J per braking", "J capacity"),
-                      "regen_power": ("regen_power_w", "regen_power_capacity_w",
-                                      "W regenerated on average", "W resistor rating")}
-        if top["check"] in quantities:
-            value, limit, what, cap = quantities[top["check"]]
-            j = CHECKS.index(top["check"])
-            i = int(np.argmin(np.where(self.utilisation[:, j] > 1.0 + PASS_TOLERANCE,
-                                       self.utilisation[:, j], np.inf)))
-            message += (f"; nearest: {self.name(i)}, {self.columns[value][i]:.4g} {what} "
-                        f"against {self.columns[limit][i]:.4g} {cap}")
-        return message
-
-    def require_feasible(self) -> SizingResult:
-        """Self, or InfeasibleError naming the check that failed most often."""
-        message = self.infeasible_message()
-        if message is not None:
-            raise InfeasibleError(message)
-        return self
-
-    def candidate_dict(self, i: int) -> dict:
-        """One candidate with its numbers and checks, for JSON and tables."""
-        i = int(i)
-        out: dict = {"index": i, "name": self.name(i)}
-        if self.motors is not None and self.candidates.motor_index[i] >= 0:
-            out["motor"] = self.motors.row(int(self.candidates.motor_index[i]))
-        if self.screws is not None and self.candidates.screw_index[i] >= 0:
-            out["screw"] = self.screws.row(int(self.candidates.screw_index[i]))
-        for key, column in self.columns.items():
-            if not key.startswith("util_"):
-                value = column[i]
-                out[key] = value.item() if hasattr(value, "item") else value
-        out["checks"] = {
-            check: {"utilisation": float(self.utilisation[i, j]),
-                    "passes": bool(self.utilisation[i, j] <= 1.0 + PASS_TOLERANCE)}
-            for j, check in enumerate(CHECKS)
-        }
-        out["passes"] = bool(self.passes[i])
-        out["failed"] = [c for c, _ in self.failed_checks(i)]
-        return out
-
-
 def _rank(columns: dict[str, np.ndarray], utilisation: np.ndarray, passes: np.ndarray,
           power: np.ndarray, objective: str) -> np.ndarray:
     feasible = np.flatnonzero(passes)
@@ -852,6 +638,9 @@ def _rank(columns: dict[str, np.ndarray], utilisation: np.ndarray, passes: np.nd
     p = power[feasible]
     margin_columns = [CHECKS.index(c) for c in MARGIN_CHECKS]
     worst = utilisation[np.ix_(feasible, margin_columns)].max(axis=1)
+    # Utilisations within the pass tolerance of each other are a tie (broken by the
+    # time), not an order decided by the rounding of the bisections.
+    worst = np.round(worst / PASS_TOLERANCE) * PASS_TOLERANCE
     keys = {"power": (t, p), "time": (p, t), "margin": (t, worst)}[objective]
     return feasible[np.lexsort(keys)]  # lexsort: last key is the primary one
 
@@ -891,14 +680,3 @@ def evaluate_candidates(
     ranking = _rank(columns, utilisation, passes, candidates["rated_power_w"],
                     spec.margins.objective)
     return SizingResult(spec, candidates, columns, utilisation, passes, ranking, motors, screws)
-
-
-def size_axis(spec: SizingSpec, motors: Catalogue, screws: Catalogue,
-              progress: Callable[[int, int], None] | None = None) -> SizingResult:
-    """Every motor with every screw of the catalogues, checked and ranked.
-
-    With ``drive.lead_m`` in the spec only the screws of that lead take part
-    (:func:`~ballscrew_opt.sizing.catalogue.screws_of_lead`; SpecError if none has it).
-    """
-    screws = screws_of_lead(screws, spec.drive.lead_m)
-    return evaluate_candidates(spec, candidate_grid(motors, screws), motors, screws, progress)

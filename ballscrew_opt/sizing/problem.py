@@ -9,7 +9,9 @@ sizing table shows:
 
 * ``[plant]`` -- the box of :func:`ballscrew_opt.sizing.evaluate.axis_arrays`
   (motor + screw + load physics, :func:`ballscrew_opt.axis.axis_box`), per unit
-  of the torque command: beta in kg m^2 (= N m s^2/rad), alpha in N m s/rad, D in N m;
+  of the torque command: beta in kg m^2 (= N m s^2/rad), alpha in N m s/rad, D in N m,
+  and on a vertical axis gravity as ``constant_load_min``/``_max`` in N m
+  (:func:`ballscrew_opt.axis.gravity_load`, the load sizing planned with);
 * ``[input]`` -- the torque command in N m, ``u_max = -u_min`` = the motor's peak
   torque, ``feedback_margin`` = ``margins.feedback_fraction`` x peak torque;
 * ``[limits] velocity_max_rad_s`` -- the binding speed check (the smallest of the
@@ -35,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from ballscrew_opt.errors import InfeasibleError, SpecError
-from ballscrew_opt.sizing.evaluate import SizingResult
+from ballscrew_opt.sizing.result import SizingResult
 from ballscrew_opt.spec import Problem
 
 
@@ -130,12 +132,22 @@ def problem_document(result: SizingResult, rank: int = 1, name: str = "rank") ->
             "alpha_min": _number(result, "alpha_min", i),
             "alpha_max": _number(result, "alpha_max", i),
             "disturbance_max": _number(result, "disturbance_max_nm", i),
+            **_load_keys(result, i),
         },
         "input": _input_section(result, i, peak),
         "controller": _default_controller(-peak, peak, spec.drive.encoder_counts_per_rev),
         "limits": {"velocity_max_rad_s": _number(result, "velocity_limit_rad_s", i)},
         "rig": rig,
     }
+
+
+def _load_keys(result: SizingResult, i: int) -> dict[str, float]:
+    """[plant] constant_load_min/_max: gravity as sizing planned it (none when horizontal)."""
+    low = _number(result, "constant_load_min_nm", i)
+    high = _number(result, "constant_load_max_nm", i)
+    if low == 0.0 and high == 0.0:
+        return {}
+    return {"constant_load_min": low, "constant_load_max": high}
 
 
 def _input_section(result: SizingResult, i: int, peak: float) -> dict[str, Any]:
@@ -212,6 +224,8 @@ def problem_text(result: SizingResult, rank: int = 1, name: str = "rank") -> str
         "plant.alpha_min": "N m s/rad: B_min / g_max",
         "plant.alpha_max": "N m s/rad: B_max / g_min",
         "plant.disturbance_max": "N m: load forces, friction, preload drag / g_min",
+        "plant.constant_load_min": "N m: gravity lowering, eta m_min g l / (2 pi g_max)",
+        "plant.constant_load_max": "N m: gravity lifting, m_max g l / (2 pi eta g_min)",
         "input.u_min": "N m: minus the motor's peak torque",
         "input.u_max": "N m: the motor's peak torque",
         "input.feedback_margin": f"N m: margins.feedback_fraction ({fraction:g}) x peak torque",

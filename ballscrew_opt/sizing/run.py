@@ -18,7 +18,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ballscrew_opt.errors import SpecError
-from ballscrew_opt.sizing.evaluate import SizingResult, size_axis
+from ballscrew_opt.sizing.catalogue import Catalogue, screws_of_lead
+from ballscrew_opt.sizing.design import design_summary
+from ballscrew_opt.sizing.evaluate import candidate_grid, evaluate_candidates
+from ballscrew_opt.sizing.result import SizingResult
 from ballscrew_opt.sizing.spec import (
     OBJECTIVES,
     SizingSpec,
@@ -91,3 +94,23 @@ def size(
         spec = spec.with_objective(objective)
     motors, screws = load_catalogues(list(catalogues))
     return size_axis(spec, motors, screws, progress)
+
+
+def size_axis(spec: SizingSpec, motors: Catalogue, screws: Catalogue,
+              progress: Callable[[int, int], None] | None = None,
+              design: bool = True) -> SizingResult:
+    """Every motor with every screw of the catalogues, checked and ranked.
+
+    With ``drive.lead_m`` in the spec only the screws of that lead take part
+    (:func:`~ballscrew_opt.sizing.catalogue.screws_of_lead`; SpecError if none has it).
+    With ``design`` the result carries the continuous design of its best candidate
+    (:func:`~ballscrew_opt.sizing.design.design_summary`), computed here so that
+    ``to_dict`` only serialises.
+    """
+    import dataclasses
+
+    screws = screws_of_lead(screws, spec.drive.lead_m)
+    result = evaluate_candidates(spec, candidate_grid(motors, screws), motors, screws, progress)
+    if design:
+        result = dataclasses.replace(result, design=design_summary(result))
+    return result

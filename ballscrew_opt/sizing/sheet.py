@@ -22,15 +22,8 @@ import numpy as np
 
 from ballscrew_opt.sizing import physics
 from ballscrew_opt.sizing.assumptions import _source
-from ballscrew_opt.sizing.evaluate import (
-    BALL_CENTRE_ESTIMATE,
-    CHECK_DESCRIPTIONS,
-    CHECKS,
-    PASS_TOLERANCE,
-    RPM_TO_RAD_S,
-    SizingResult,
-    _evaluate_block,
-)
+from ballscrew_opt.sizing.evaluate import BALL_CENTRE_ESTIMATE, RPM_TO_RAD_S, _evaluate_block
+from ballscrew_opt.sizing.result import CHECK_DESCRIPTIONS, CHECKS, PASS_TOLERANCE, SizingResult
 
 #: Width of :func:`sheet_text`.
 SHEET_WIDTH = 80

@@ -179,7 +179,8 @@ class SizingLoad:
     mass_min_kg, mass_max_kg : float, kg
         Range of the moving mass (work + table + nut).
     orientation : str
-        ``"horizontal"`` or ``"vertical"`` (then gravity adds m g to the axial load).
+        ``"horizontal"`` or ``"vertical"`` (then gravity adds m g to the axial load, and
+        the plant a known-sign constant load: :attr:`incline_deg`).
     external_force_n : float, N, >= 0
         Axial process force bound (acts either way).
     friction_coefficient : float, >= 0
@@ -210,6 +211,12 @@ class SizingLoad:
             allow_zero=True,
         )
         _order(self, "guide_damping_min_ns_m", "guide_damping_max_ns_m")
+
+    @property
+    def incline_deg(self) -> float:
+        """The axis angle of a problem file's ``[axis] incline_deg``: 90 vertical (the
+        forward move up), 0 horizontal."""
+        return 90.0 if self.orientation == "vertical" else 0.0
 
 
 @dataclass(frozen=True)

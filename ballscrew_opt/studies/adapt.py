@@ -8,9 +8,11 @@ bounding box of the polygon, and the controller (eq 4) uses that box's
 estimates too. A log that no plant of the polygon explains (the assumptions
 were violated) keeps the polygon as it was.
 
-All plants run in one batch per move (:class:`BoxBatchGSMC` carries each
-plant's box and forcing table); the planning and the polygon cuts loop over
-plants, which is cheap (a plan is a closed form, a cut a few tens of products).
+All plants run in one batch per move: one improved GSMC whose box
+(:class:`~ballscrew_opt.spec.PlantArrays`) and forcing table are per plant
+(:func:`box_controller`; the law of ``bsopt simulate`` with its parameters per
+plant); the planning and the polygon cuts loop over plants, which is cheap (a
+plan is a closed form, a cut a few tens of products).
 
 Each move starts from rest at its own zero (the simulator starts at rest; a
 real axis that has settled within the band is at rest up to the band, and the
@@ -42,102 +44,6 @@ from ballscrew_opt.studies.simulate import Setting
 from ballscrew_opt.trajectory import Trajectory
 
 BOX_KEYS = ("beta_min", "beta_max", "alpha_min", "alpha_max")
-
-
-@dataclass(frozen=True, eq=False)
-class BoxBatchGSMC:
-    """Eq (4) with a box and a reference per plant, for one :func:`simulate` batch.
-
-    Duck-types :class:`~ballscrew_opt.control.sliding.SlidingModeController`:
-    plant i uses its own estimates beta_hat_i, dbeta_i, alpha_hat_i, dalpha_i and
-    its own forcing function f_i, f'_i; c, eta, phi and D are shared. The
-    operations are those of :meth:`SlidingModeController.law`.
-
-    Parameters
-    ----------
-    reference : Trajectory
-        One of the references (all share the target r); recorded in the history only.
-    sample_time_s, u_min, u_max : float
-    c_per_s, reaching_margin, boundary_layer_rad_s : float
-        c (1/s), eta (input units), phi (rad/s; 0 = sgn).
-    disturbance_max : float
-        D, input units.
-    beta_nominal, beta_halfwidth, alpha_nominal, alpha_halfwidth : ndarray, shape (n,)
-    forcing_rad_s, forcing_dot_rad_s2 : ndarray, shape (n_t, n)
-        f, f' of each plant's reference on the simulation's sample grid.
-    gain_floor : float, default 0
-        Floor g of the switching gain's model-error part: the gain is
-        D + max(dbeta |w| + dalpha |theta'| + eta, g) (0: eq (4) as written).
-    coulomb_nominal, coulomb_halfwidth, coulomb_max : ndarray, shape (n,), optional
-        Each plant's dry-friction interval [c_min, c_max] (its centre, half-width
-        and top), input units: where |theta'| >= ``coulomb_velocity_rad_s`` the law
-        compensates c_hat sgn(theta') and adds dc to the gain; slower, it adds
-        c_max to the gain and compensates nothing (friction anywhere in
-        [-c_max, c_max]). None: no friction term (friction, if any, is inside
-        ``disturbance_max``).
-    coulomb_velocity_rad_s : float, default SIGN_VELOCITY_MIN_RAD_S (1 rad/s)
-        The speed from which the friction is taken at its full value f_c sgn(theta').
-        Below it a real friction (Stribeck, a velocity reversal within the sample)
-        and the simulator's f_c tanh(theta'/0.1 rad/s) are smaller: compensating
-        c_hat there pushed the +-D plants of a narrow f_c box along the band
-        (measured: 4 of 48 certificate plants never settled with the compensation
-        down to theta' = 0, none with this threshold).
-    """
-
-    reference: Trajectory
-    sample_time_s: float
-    u_min: float
-    u_max: float
-    c_per_s: float
-    reaching_margin: float
-    boundary_layer_rad_s: float
-    disturbance_max: float
-    beta_nominal: np.ndarray
-    beta_halfwidth: np.ndarray
-    alpha_nominal: np.ndarray
-    alpha_halfwidth: np.ndarray
-    forcing_rad_s: np.ndarray = field(repr=False)
-    forcing_dot_rad_s2: np.ndarray = field(repr=False)
-    saturate: bool = True
-    gain_floor: float = 0.0
-    coulomb_nominal: np.ndarray | None = field(default=None, repr=False)
-    coulomb_halfwidth: np.ndarray | None = field(default=None, repr=False)
-    coulomb_max: np.ndarray | None = field(default=None, repr=False)
-    coulomb_velocity_rad_s: float = SIGN_VELOCITY_MIN_RAD_S
-
-    name = "improved-gsmc"
-
-    @property
-    def target_rad(self) -> float:
-        return self.reference.distance_rad
-
-    def reference_table(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if self.forcing_rad_s.shape[0] != np.asarray(t_s).shape[0]:
-            raise SpecError("box batch: forcing table and sample grid differ in length")
-        return self.forcing_rad_s, self.forcing_dot_rad_s2
-
-    def law(self, f, f_dot, theta, theta_dot):
-        c = self.c_per_s
-        s = theta_dot + c * (theta - self.target_rad) - f
-        w = f_dot - c * theta_dot
-        aw, av = np.abs(w), np.abs(theta_dot)
-        centre = self.beta_nominal * w + self.alpha_nominal * theta_dot
-        gain = (self.beta_halfwidth * aw + self.alpha_halfwidth * av + self.reaching_margin)
-        if self.gain_floor > 0:  # the model-error part never below the floor
-            gain = np.maximum(gain, self.gain_floor)
-        gain = gain + self.disturbance_max
-        if self.coulomb_max is not None:  # full friction only where the speed proves it
-            moving = av >= self.coulomb_velocity_rad_s
-            centre = centre + np.where(moving, self.coulomb_nominal * np.sign(theta_dot), 0.0)
-            gain = gain + np.where(moving, self.coulomb_halfwidth, self.coulomb_max)
-        if self.boundary_layer_rad_s > 0:
-            sw = np.clip(s / self.boundary_layer_rad_s, -1.0, 1.0)
-        else:
-            sw = np.sign(s)
-        return centre - gain * sw, s
-
-    def limit(self, u: np.ndarray) -> np.ndarray:
-        return np.clip(u, self.u_min, self.u_max) if self.saturate else u
 
 
 def box_problem(problem: Problem, box, direction: float = 1.0) -> Problem:
@@ -218,7 +124,7 @@ class AdaptResult:
     certified : ndarray of bool, optional
         The move's plan was certified (None: no certificate was asked).
     gain_floor : ndarray, shape (K,), optional
-        The floor of the law's switching gain on each move (``BoxBatchGSMC.gain_floor``).
+        The floor of the law's switching gain on each move (the controller's ``gain_floor``).
     sample_average : bool
         The law was fed f' averaged over each hold.
     coulomb_boxes : ndarray, shape (K, n, 2), optional
@@ -457,27 +363,61 @@ def _forcing_tables(plans, t_grid, c_per_s, sample_average, ts):
     return f_tab, fd_tab
 
 
-def _box_law(problem, plans, boxes, setting, floor, t_grid, sample_average, d_law):
-    """The batched law; boxes of 6 values carry (coulomb_min, coulomb_max) too, which the
-    law then compensates (``d_law`` is then D alone)."""
+def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average, d_law):
+    """The improved GSMC of one move, each plant on its own box and plan.
+
+    The controller ``bsopt simulate`` builds (:meth:`ImprovedGSMC.from_problem`,
+    the problem's c, limits and curve replaced by the setting's) with a box per
+    plant: :class:`~ballscrew_opt.spec.PlantArrays` of the boxes' beta and alpha
+    (and, for 6-value boxes, their dry-friction interval, which the law then
+    compensates, ``d_law`` being D alone; 4-value boxes leave the friction in d),
+    the problem's constant load, |d| <= ``d_law``; the gain's model-error part
+    floored at ``floor``; the friction taken at rest below
+    SIGN_VELOCITY_MIN_RAD_S (1 rad/s: a real friction, Stribeck or a reversal
+    within the sample, and the simulator's f_c tanh(theta'/0.1 rad/s) are smaller
+    there than f_c; compensating c_hat down to theta' = 0 pushed the +-D plants of
+    a narrow f_c box along the band: 4 of 48 certificate plants never settled).
+
+    Parameters
+    ----------
+    problem : Problem
+    plans : list of Trajectory, length n
+    boxes : sequence of 4- or 6-tuples, length n
+    setting : Setting
+        c, eta, phi.
+    floor : float
+        Floor of the gain's model-error part, input units.
+    t_grid : ndarray, shape (N + 1,), s
+    sample_average : bool
+        Feed f' averaged over each hold.
+    d_law : float
+        D of the law, input units.
+    """
+    from ballscrew_opt.control.sliding import ImprovedGSMC
+    from ballscrew_opt.spec import PlantArrays
+
     ts = problem.controller.sample_time_s
     bx = np.asarray(boxes, dtype=float)
     bx = bx.reshape(-1, bx.shape[-1])
-    f_tab, fd_tab = _forcing_tables(plans, t_grid, setting.c_per_s, sample_average, ts)
-    friction = {}
-    if bx.shape[1] == 6:
-        friction = dict(coulomb_nominal=0.5 * (bx[:, 4] + bx[:, 5]),
-                        coulomb_halfwidth=0.5 * (bx[:, 5] - bx[:, 4]), coulomb_max=bx[:, 5])
-    return BoxBatchGSMC(
-        reference=plans[0], sample_time_s=ts, u_min=problem.input.u_min,
-        u_max=problem.input.u_max, c_per_s=setting.c_per_s,
-        reaching_margin=setting.reaching_margin, gain_floor=floor,
-        boundary_layer_rad_s=setting.boundary_layer_rad_s, disturbance_max=d_law,
-        beta_nominal=0.5 * (bx[:, 0] + bx[:, 1]), beta_halfwidth=0.5 * (bx[:, 1] - bx[:, 0]),
-        alpha_nominal=0.5 * (bx[:, 2] + bx[:, 3]),
-        alpha_halfwidth=0.5 * (bx[:, 3] - bx[:, 2]),
-        forcing_rad_s=f_tab, forcing_dot_rad_s2=fd_tab, **friction,
+    friction = bx.shape[1] == 6
+    pb = problem.plant
+    box = PlantArrays(
+        beta_min=bx[:, 0], beta_max=bx[:, 1], alpha_min=bx[:, 2], alpha_max=bx[:, 3],
+        disturbance_max=float(d_law),
+        coulomb_min=bx[:, 4] if friction else 0.0, coulomb_max=bx[:, 5] if friction else 0.0,
+        constant_load_min=pb.constant_load_min, constant_load_max=pb.constant_load_max,
     )
+    return ImprovedGSMC.from_problem(
+        problem, plans[0], plant=box, c_per_s=setting.c_per_s,
+        reaching_margin=setting.reaching_margin,
+        boundary_layer_rad_s=setting.boundary_layer_rad_s, gain_floor=floor,
+        friction_rest_speed_rad_s=SIGN_VELOCITY_MIN_RAD_S if friction else 0.0,
+        forcing_table=_forcing_tables(plans, t_grid, setting.c_per_s, sample_average, ts),
+    )
+
+
+#: The name the certificate and the tests use.
+_box_law = box_controller
 
 
 def _plan(problem, box, direction, margin):
@@ -675,7 +615,7 @@ def adapt(
         certifies it on its box's vertex x disturbance plants.
     reaching_floor : bool, default True
         Keep the switching gain's model-error part at least :func:`zoh_reaching_floor`
-        (``BoxBatchGSMC.gain_floor``) on every move.
+        (the controller's ``gain_floor``) on every move.
     separate_friction : bool, default True
         On a problem with dry friction (``plant.coulomb_max > 0``): identify the
         (beta, alpha, f_c) box from each log (:func:`refine_friction`), plan on it

@@ -27,6 +27,11 @@ CORE_KEYS = ("distance_rad", "beta_min", "beta_max", "alpha_min", "alpha_max", "
              "jerk_max_rad_s3")
 PARAMETER_HEADERS = ("section", "key", "value", "unit", "meaning")
 APPENDIX_TITLE = "Appendix A. Every parameter of the problem"
+#: Optional ranges of [plant] left out of the tables when both bounds are 0 (the
+#: file did not give them): dry friction, the constant load.
+OPTIONAL_PAIRS = {key: pair for pair in (("coulomb_min", "coulomb_max"),
+                                         ("constant_load_min", "constant_load_max"))
+                  for key in pair}
 
 
 def problem_parameters(problem) -> list[dict]:
@@ -46,8 +51,9 @@ def problem_parameters(problem) -> list[dict]:
             value = getattr(obj, f.name)
             if value is None and f.name != "gsmc_lambda_per_s" and section != "limits":
                 continue
-            if f.name in ("coulomb_min", "coulomb_max") and value == 0.0:
-                continue  # no dry friction (issue 10): the file did not give it
+            pair = OPTIONAL_PAIRS.get(f.name)
+            if pair is not None and all(getattr(obj, key) == 0.0 for key in pair):
+                continue  # no dry friction (issue 10), no constant load: the file gave none
             text = None  # how a value that is not a number reads
             if value is None:
                 text = "automatic" if f.name == "gsmc_lambda_per_s" else "none"

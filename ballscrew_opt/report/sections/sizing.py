@@ -34,11 +34,11 @@ def _read_sizing(sizing_path: Path, catalogue_paths=()):
 
 
 def sizing_data(sizing_path: Path, spec, motors, screws):
-    from ballscrew_opt.sizing.evaluate import MARGIN_CHECKS, size_axis
-    from ballscrew_opt.sizing.summary import sizing_summary
+    from ballscrew_opt.sizing.result import MARGIN_CHECKS
+    from ballscrew_opt.sizing.run import size_axis
 
     result = size_axis(spec, motors, screws)
-    summary = sizing_summary(result, top=SIZING_TOP)
+    summary = result.to_dict(top=SIZING_TOP)
     best = []
     for c in summary["best"]:
         checks = c["checks"]
