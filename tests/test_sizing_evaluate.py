@@ -10,7 +10,6 @@ import pytest
 from ballscrew_opt.envelope import Envelope
 from ballscrew_opt.errors import InfeasibleError
 from ballscrew_opt.planning.exact import exact_plan
-from ballscrew_opt.sizing import physics
 from ballscrew_opt.sizing.catalogue import catalogue_from_text, load_catalogues
 from ballscrew_opt.sizing.evaluate import (
     axis_arrays,
