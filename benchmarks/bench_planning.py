@@ -1,20 +1,28 @@
-"""Timing of the planners on the paper's problem, beside their baselines (a script).
+"""Timing of the planners on the paper's problem, today's code only (a script).
 
 Run:  python benchmarks/bench_planning.py [--options]
 Prints Markdown tables; docs/method.md quotes them. ``run()`` returns the same
 figures as a dict (benchmarks/run_all.py collects it into results.json).
 
-Every figure is the minimum of five repeats, and each baseline runs in the same
-process, interleaved with the code it is compared with, so that the ratios hold
-even when other work shares the machine:
+Every figure is the minimum of five repeats (the callables of one comparison run
+interleaved, so that their ratios hold when other work shares the machine):
 
-* the exact planner (scalar ``solve_exact`` and vectorised
-  ``bang_bang_move_times`` over 10,000 problems) against the code of commit
-  6cb4841 (``benchmarks/baseline_exact.py``);
+* the exact planner: scalar ``solve_exact`` on the paper's problem, under a
+  3-point torque-speed curve and with dry friction, and the vectorised
+  ``bang_bang_move_times`` over 10,000 problems; a sample of the batched times
+  is checked against the scalar ``bang_bang_move`` (``vector_max_rel_diff_vs_scalar``);
 * the CasADi warm solve (model cached, the default paper guess) at N = 200 and
-  N = 1600 against the Opti model of 6cb4841 (``benchmarks/baseline_casadi.py``);
+  N = 1600, its t_f beside the exact one;
+* the cvxpy bracket at N = 200;
 * ``--options``: IPOPT option sets x N on the current model (the search that
   chose ``casadi_ocp.IPOPT_OPTIONS``).
+
+Issue 13's baselines (the code of commit 6cb4841, once copied into
+benchmarks/baseline_exact.py and baseline_casadi.py, deleted in issue 17) are no
+longer timed here: their numbers are recorded once in benchmarks/run_all.py
+(``RECORDED_BASELINES``, written into every results.json as
+``recorded_baselines``), and ``run_all.py --live-previous [COMMIT]`` runs this
+benchmark in a git worktree of an older commit beside today's.
 
 ruckig (optional extra `bench`) is timed beside them, given the best constant
 velocity and acceleration limits that keep the envelope over the whole move.
@@ -31,18 +39,17 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-
-import baseline_casadi  # noqa: E402  (benchmarks/, the code before the change)
-import baseline_exact  # noqa: E402
-
-from ballscrew_opt import load_problem  # noqa: E402
-from ballscrew_opt.envelope import Envelope  # noqa: E402
-from ballscrew_opt.planning import casadi_ocp, convex, exact  # noqa: E402
+from ballscrew_opt import load_problem
+from ballscrew_opt.envelope import Envelope, LinearAcceleration
+from ballscrew_opt.planning import casadi_ocp, convex, exact
 
 REPEATS = 5
 EXACT_CALLS = 2000
 VECTOR_PROBLEMS = 10_000
+#: Problems of the vectorised set solved one by one with the scalar bang_bang_move,
+#: and the relative tolerance their times must agree to.
+SCALAR_CHECK_PROBLEMS = 200
+SCALAR_CHECK_RTOL = 1e-9
 #: IPOPT option sets of the search (overrides of casadi_ocp.IPOPT_OPTIONS; None
 #: removes an option, i.e. IPOPT's default).
 OPTION_SETS = {
@@ -79,48 +86,59 @@ def _vector_problems(n: int):
     return r, A, k, -B, m, v_max
 
 
+def scalar_check(args, t_vector, count: int = SCALAR_CHECK_PROBLEMS) -> float:
+    """Largest relative difference of the batched times from the scalar solver.
+
+    ``count`` problems spread over the vectorised set, each solved alone by
+    :func:`exact.bang_bang_move` (the closed-form, one-problem path).
+    """
+    r, A, k, negB, m, v_max = args
+    worst = 0.0
+    for i in np.linspace(0, r.size - 1, count).astype(int):
+        one = exact.bang_bang_move(float(r[i]), LinearAcceleration(float(A[i]), float(k[i])),
+                                   LinearAcceleration(float(negB[i]), float(m[i])),
+                                   float(v_max[i])).t_f_s
+        worst = max(worst, abs(float(t_vector[i]) / one - 1.0))
+    return worst
+
+
 def bench_exact(problem) -> dict:
-    def loop(solve):
-        def run():
-            for _ in range(EXACT_CALLS):
-                solve(problem)
-
-        return run
-
     # Issue 10: the same rig under a 3-point torque-speed curve that binds (knee at
     # 150 rad/s, 2 V at 400 rad/s: piecewise edges) and with dry friction.
     curved = dataclasses.replace(problem, input=dataclasses.replace(
         problem.input, torque_speed=((0.0, 5.0), (150.0, 5.0), (400.0, 2.0))))
     friction = dataclasses.replace(problem, plant=dataclasses.replace(
         problem.plant, disturbance_max=0.01, coulomb_min=0.01, coulomb_max=0.02))
-    best = _min_interleaved(
-        {"baseline": loop(baseline_exact.solve_exact), "current": loop(exact.solve_exact),
-         "curve": lambda: [exact.solve_exact(curved) for _ in range(EXACT_CALLS)],
-         "friction": lambda: [exact.solve_exact(friction) for _ in range(EXACT_CALLS)]}
-    )
+
+    def loop(p):
+        def run():
+            for _ in range(EXACT_CALLS):
+                exact.solve_exact(p)
+
+        return run
+
+    best = _min_interleaved({"current": loop(problem), "curve": loop(curved),
+                             "friction": loop(friction)})
     scalar = {name: t / EXACT_CALLS for name, t in best.items()}
     args = _vector_problems(VECTOR_PROBLEMS)
-    best_v = _min_interleaved(
-        {
-            "baseline": lambda: baseline_exact.bang_bang_move_times(*args),
-            "current": lambda: exact.bang_bang_move_times(*args),
-        }
-    )
-    t_old, _ = baseline_exact.bang_bang_move_times(*args)
-    t_new, _ = exact.bang_bang_move_times(*args)
+    best_v = _min_interleaved({"current": lambda: exact.bang_bang_move_times(*args)})
+    t_vector, _ = exact.bang_bang_move_times(*args)
+    worst = scalar_check(args, t_vector)
+    if not worst <= SCALAR_CHECK_RTOL:
+        raise AssertionError(f"batched exact times differ from the scalar solver by {worst:.3g} "
+                             f"relative (tolerance {SCALAR_CHECK_RTOL:g})")
     return {
         "scalar_s_per_call": scalar["current"],
-        "scalar_baseline_s_per_call": scalar["baseline"],
-        "scalar_speedup": scalar["baseline"] / scalar["current"],
         "vector_problems": VECTOR_PROBLEMS,
         "vector_s_per_problem": best_v["current"] / VECTOR_PROBLEMS,
-        "vector_baseline_s_per_problem": best_v["baseline"] / VECTOR_PROBLEMS,
-        "vector_speedup": best_v["baseline"] / best_v["current"],
-        "vector_max_rel_change": float(np.max(np.abs(t_new / t_old - 1.0))),
+        "vector_scalar_check_problems": SCALAR_CHECK_PROBLEMS,
+        "vector_max_rel_diff_vs_scalar": worst,
+        "vector_scalar_check_rtol": SCALAR_CHECK_RTOL,
         "t_f_s": exact.solve_exact(problem).t_f_s,
         "curve_s_per_call": scalar["curve"],
         "curve_t_f_s": exact.solve_exact(curved).t_f_s,
         "friction_s_per_call": scalar["friction"],
+        "friction_t_f_s": exact.solve_exact(friction).t_f_s,
         "target_curve_s": 100e-6,
         "target_scalar_s": 15e-6,
         "target_vector_s_per_problem": 1e-6,
@@ -128,25 +146,19 @@ def bench_exact(problem) -> dict:
 
 
 def bench_casadi(problem) -> dict:
+    t_exact = exact.solve_exact(problem).t_f_s
     out = {}
     for n in (200, 1600):
         # build and load once (the IPOPT plugin and the model are cached per process)
-        new = casadi_ocp.solve_casadi(problem, intervals=n)
-        old = baseline_casadi.solve_casadi(problem, intervals=n)
+        res = casadi_ocp.solve_casadi(problem, intervals=n)
         best = _min_interleaved(
-            {
-                "baseline": lambda n=n: baseline_casadi.solve_casadi(problem, intervals=n),
-                "current": lambda n=n: casadi_ocp.solve_casadi(problem, intervals=n),
-            }
-        )
+            {"current": lambda n=n: casadi_ocp.solve_casadi(problem, intervals=n)})
         out[f"N{n}"] = {
             "warm_s": best["current"],
-            "baseline_warm_s": best["baseline"],
-            "speedup": best["baseline"] / best["current"],
-            "t_f_s": new.t_f_s,
-            "baseline_t_f_s": old.t_f_s,
-            "iterations": new.details["iterations"],
-            "baseline_iterations": old.details["iterations"],
+            "t_f_s": res.t_f_s,
+            "t_f_over_exact": res.t_f_s / t_exact,
+            "iterations": res.details["iterations"],
+            "status": res.status,
         }
     out["target_N1600_s"] = 0.5
     return out
@@ -257,7 +269,7 @@ def machine() -> dict:
 
 
 def run(option_search: bool = False) -> dict:
-    """Every figure of this benchmark, with its baseline, as a dict (seconds)."""
+    """Every figure of this benchmark (today's code) as a dict (seconds)."""
     problem = load_problem()
     out = {"machine": machine(), "exact": bench_exact(problem),
            "casadi": bench_casadi(problem), "convex_N200": bench_convex(problem),
@@ -281,27 +293,27 @@ def main() -> None:
           f"casadi {m['casadi']}; load {m['load_average_1min']:.2f} -> "
           f"{m['load_average_1min_after']:.2f}")
     ex, cas = figures["exact"], figures["casadi"]
-    print("\n| figure (min of 5) | baseline (6cb4841) | now | speed-up | target |")
-    print("|---|---|---|---|---|")
-    print(f"| exact, scalar solve_exact | {_us(ex['scalar_baseline_s_per_call'])} | "
-          f"{_us(ex['scalar_s_per_call'])} | {ex['scalar_speedup']:.2f} x | ≤ 15 µs |")
-    print(f"| exact, 3-point torque-speed curve (issue 10) | – | {_us(ex['curve_s_per_call'])} "
-          f"| – | ≤ 100 µs |")
-    print(f"| exact, dry friction (issue 10) | – | {_us(ex['friction_s_per_call'])} | – | "
-          f"≤ 15 µs |")
+    print("\n| figure (min of 5) | now | target |")
+    print("|---|---|---|")
+    print(f"| exact, scalar solve_exact | {_us(ex['scalar_s_per_call'])} | ≤ 15 µs |")
+    print(f"| exact, 3-point torque-speed curve (issue 10) | {_us(ex['curve_s_per_call'])} "
+          f"| ≤ 100 µs |")
+    print(f"| exact, dry friction (issue 10) | {_us(ex['friction_s_per_call'])} | ≤ 15 µs |")
     print(f"| exact, vectorised, per problem of {ex['vector_problems']} | "
-          f"{_us(ex['vector_baseline_s_per_problem'])} | {_us(ex['vector_s_per_problem'])} | "
-          f"{ex['vector_speedup']:.2f} x | ≤ 1 µs |")
-    for n, target in ((200, "no slower"), (1600, "≤ 0.5 s")):
+          f"{_us(ex['vector_s_per_problem'])} | ≤ 1 µs |")
+    for n, target in ((200, "-"), (1600, "≤ 0.5 s")):
         c = cas[f"N{n}"]
-        print(f"| CasADi warm, N = {n} ({c['baseline_iterations']} -> {c['iterations']} it.) | "
-              f"{_us(c['baseline_warm_s'])} | {_us(c['warm_s'])} | {c['speedup']:.2f} x | "
+        print(f"| CasADi warm, N = {n} ({c['iterations']} it.) | {_us(c['warm_s'])} | "
               f"{target} |")
-    print(f"\nexact t_f = {ex['t_f_s']:.9f} s; vectorised times changed by at most "
-          f"{ex['vector_max_rel_change']:.1e} relative")
+    print("\nBaselines (6cb4841): recorded in benchmarks/run_all.py (RECORDED_BASELINES); "
+          "run_all.py --live-previous [COMMIT] times an older commit beside this one.")
+    print(f"\nexact t_f = {ex['t_f_s']:.9f} s (curve {ex['curve_t_f_s']:.9f} s, friction "
+          f"{ex['friction_t_f_s']:.9f} s); vectorised times against the scalar solver on "
+          f"{ex['vector_scalar_check_problems']} problems: at most "
+          f"{ex['vector_max_rel_diff_vs_scalar']:.1e} relative")
     for n in (200, 1600):
         c = cas[f"N{n}"]
-        print(f"CasADi N = {n}: t_f = {c['t_f_s']:.9f} s (baseline {c['baseline_t_f_s']:.9f} s)")
+        print(f"CasADi N = {n}: t_f = {c['t_f_s']:.9f} s ({c['t_f_over_exact']:.6f} of exact)")
     cv = figures["convex_N200"]
     print(f"cvxpy bracket N = 200 ({cv['lp_solves']} LPs): {_us(cv['s'])}, "
           f"[{cv['bracket_s'][0]:.6f}, {cv['bracket_s'][1]:.6f}] s")

@@ -576,3 +576,37 @@ def test_long_report_and_tune(tmp_path, mutations):
         solve = check_contract(_invoke(["solve", path, "-m", "lower_bound", "--json"]), ["solve"])
         if solve is not None:
             _at_least(data["plan_t_f_s"], solve["lower_bound"]["t_f_s"], "tuned plan")
+
+
+# --- torque-speed curves (issue 19 item 3) ---------------------------------------------------
+def _curve_points(n: int, last_speed: float = 300.0) -> list[list[float]]:
+    """A concave curve of n points from 5 at rest down to 2.5 at ``last_speed``."""
+    speeds = [last_speed * i / (n - 1) for i in range(n)]
+    return [[v, 5.0 * (1 - 0.5 * (v / last_speed) ** 2)] for v in speeds]
+
+
+@pytest.mark.parametrize("points, needle", [
+    (_curve_points(33), "has 33 points; at most 32"),
+    (_curve_points(10_001), "has 10001 points; at most 32"),
+    ([[0.0, 5.0], [1e-300, 4.0]], "speed (1e-300) must be 0 or of magnitude in"),
+    ([[0.0, 5.0], [100.0, 1e-300]], "limit (1e-300) must be 0 or of magnitude in"),
+], ids=["33 points", "10001 points", "last speed 1e-300", "limit 1e-300"])
+def test_curves_beyond_the_bounds_are_one_line_exit_2(tmp_path, points, needle):
+    # 201 points once took CasADi 58 s and 10,001 ended in std::bad_alloc; a last
+    # speed of 1e-300 (a velocity limit) overflowed the closed form.
+    path = _write_problem(tmp_path, [(("input", "torque_speed"), points)])
+    args = ["solve", path, "--json"]
+    result = _invoke(args)
+    check_contract(result, args)
+    assert result.exit_code == 2 and needle in result.stderr, result.stderr
+
+
+@pytest.mark.slow
+def test_a_curve_of_the_most_points_solves_with_every_method(tmp_path):
+    # 32 points, every planner: 22 s and 357 MB measured beside a running test suite
+    # (docs/robustness.md); here only that it answers, and consistently.
+    path = _write_problem(tmp_path, [(("input", "torque_speed"), _curve_points(32))])
+    args = ["solve", path, "-m", "all", "--json"]
+    data = check_contract(_invoke(args), args)
+    assert data is not None
+    check_solve_answer(data)

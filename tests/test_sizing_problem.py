@@ -159,3 +159,24 @@ def test_library_objective_and_errors():
 def test_run_module_doctest():
     failures, tried = doctest.testmod(ballscrew_opt.sizing.run)
     assert tried >= 3 and failures == 0
+
+
+def test_written_problem_of_a_vertical_spec_carries_the_gravity_sizing_used(results):
+    # Issue 17: the problem `size --write-problem` writes for a vertical spec has
+    # the constant load sizing planned with, and it is gravity through the screw
+    # by hand: 5-8 kg, lead of the candidate, screw efficiency 0.9, gain 1 +- 0.1.
+    spec = "problems/sizing_vertical_lift.toml"
+    result = results[spec]
+    best = int(result.ranking[0])
+    problem = candidate_problem(result)
+    lead = float(result.candidates["lead_m"][best])
+    g, eta, g_min, g_max = 9.80665, 0.9, 0.9, 1.1
+    lifting = 8.0 * g * lead / (2 * math.pi * eta * g_min)
+    lowering = eta * 5.0 * g * lead / (2 * math.pi * g_max)
+    assert problem.plant.constant_load_max == pytest.approx(lifting, rel=1e-12)
+    assert problem.plant.constant_load_min == pytest.approx(lowering, rel=1e-12)
+    assert problem.plant.constant_load_max == float(result.columns["constant_load_max_nm"][best])
+    assert problem.plant.constant_load_min == float(result.columns["constant_load_min_nm"][best])
+    # gravity is no longer inside D: D is the friction and drag alone, below the load
+    assert problem.plant.disturbance_max < lowering
+    assert problem.move.distance_rad > 0  # the up stroke, the one that lifts
