@@ -1,22 +1,32 @@
 """Benchmark of issue 13's simulation, single-plant, report and start-up targets.
 
-Every figure is timed beside its baseline in the same run (the machine is shared;
-absolute times move by 2x from minute to minute, ratios much less):
+Today's simulator and commands are timed (the machine is shared; absolute times
+move by 2x from minute to minute, so each figure is the minimum of several runs):
 
 * batch: 1,000 and 10,000 Monte Carlo plants x 1.2 s (Ts = 0.905 ms, 1326
-  samples, RK4 x 2), metrics of every plant, against the simulator of 6cb4841
-  (``benchmarks/baseline_simulation.py``, histories kept, metrics from them);
-  the largest metric difference between the two is reported (0 expected: same
+  samples, RK4 x 2), metrics of every plant; and the same 10,000 with their
+  chunks in 1 and in 2 threads (``batch.THREADS``), interleaved. Cross-check
+  (untimed): the streamed metrics of up to 1,000 plants spread over the batch
+  against ``compute_metrics`` of their kept histories
+  (``largest_relative_metric_difference_vs_history``, 0 expected: the same
   floating-point operations);
-* peak memory (max RSS of a fresh process) of the 10,000-plant run, both ways,
-  and of a million plants x 0.3 s through ``bsopt simulate --n 1e6``;
+* peak memory (max RSS of a fresh process) of the 10,000-plant run, and of a
+  million plants x 0.3 s through ``bsopt simulate --n 1e6``;
 * one plant (Table 1's nominal Coulomb plant, 1.2 s) and ``study.table1``;
 * start-up: ``bsopt --help`` beside ``python -c "import typer, rich"``, and
   ``bsopt solve -m exact``, each the minimum of interleaved runs;
 * ``bsopt report`` on the paper's problem, wall time.
 
-The commands are also timed in a copy of commit 6cb4841 (``git archive``; skip
-with ``--no-baseline-tree``), for the baselines of start-up and the report.
+Issue 13's baselines (commit 6cb4841) are no longer timed in-process: the copy of
+its simulator (benchmarks/baseline_simulation.py) was deleted in issue 17 and its
+numbers are recorded once in benchmarks/run_all.py (``RECORDED_BASELINES``,
+written into every results.json as ``recorded_baselines``; the table below
+shows them); ``run_all.py --live-previous [COMMIT]`` runs this benchmark in a
+git worktree of an older commit beside today's. Only the commands (start-up and
+the report) are still timed at 6cb4841 in the same run, in a ``git archive`` of
+that commit (its own package and CLI, no copied files; skip with
+``--no-baseline-tree``): the ``baseline_*`` keys of ``startup`` and ``report``.
+
 Run:  .venv/bin/python benchmarks/bench_simulation.py [--quick] [--no-baseline-tree]
       .venv/bin/python benchmarks/bench_simulation.py --table benchmarks/results.json
 ``run()`` returns the figures as a dict (benchmarks/run_all.py collects it).
@@ -36,21 +46,22 @@ from pathlib import Path
 
 import numpy as np
 
+from ballscrew_opt.closed_form import closed_form_arrival
+from ballscrew_opt.control import ImprovedGSMC
+from ballscrew_opt.problem_io import load_problem
+from ballscrew_opt.simulation.batch import SimulationOptions, simulate
+from ballscrew_opt.simulation.metrics import compute_metrics
+from ballscrew_opt.simulation.plant import monte_carlo_plants, nominal_plants
+from ballscrew_opt.studies import simulate as study
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-
-import baseline_simulation as baseline  # noqa: E402
-
-from ballscrew_opt.closed_form import closed_form_arrival  # noqa: E402
-from ballscrew_opt.control import ImprovedGSMC  # noqa: E402
-from ballscrew_opt.problem_io import load_problem  # noqa: E402
-from ballscrew_opt.simulation.batch import SimulationOptions, SimulationRun, simulate  # noqa: E402
-from ballscrew_opt.simulation.metrics import compute_metrics  # noqa: E402
-from ballscrew_opt.simulation.plant import monte_carlo_plants, nominal_plants  # noqa: E402
-from ballscrew_opt.studies import simulate as study  # noqa: E402
+from run_all import RECORDED_BASELINES  # noqa: E402  (the recorded 6cb4841 numbers)
 
 HORIZON_S = 1.2
 TOLERANCE_COUNTS = 10.0
+#: Plants of a batch whose histories are kept for the metric cross-check (spread over it).
+HISTORY_CHECK_PLANTS = 1000
 BASELINE_COMMIT = "6cb4841"
 METRICS = ("arrival_time_s", "settling_time_s", "overshoot_rad", "final_error_rad",
            "max_abs_u_requested", "max_abs_u_applied", "saturated_fraction",
@@ -79,10 +90,14 @@ def _setup(n: int):
     return problem, law, plants, tol
 
 
-def _largest_difference(new, old) -> float:
+def _largest_difference(new, old, index=None) -> float:
+    """Largest relative difference of the metrics ``new`` (at ``index``) from ``old``
+    (inf when one is NaN and the other not)."""
     worst = 0.0
     for name in METRICS:
         a, b = getattr(new, name), getattr(old, name)
+        if index is not None:
+            a = a[index]
         both_nan = np.isnan(a) & np.isnan(b)
         if np.any(np.isnan(a) != np.isnan(b)):
             return float("inf")
@@ -91,25 +106,29 @@ def _largest_difference(new, old) -> float:
     return worst
 
 
-def bench_batch(n: int, repeats: int, baseline_repeats: int) -> dict:
-    """New simulate (metrics only) and the 6cb4841 simulator on n plants, side by side."""
+def history_check(law, plants, options, tol) -> tuple[int, float]:
+    """Streamed metrics against :func:`compute_metrics` of the kept histories.
+
+    Up to :data:`HISTORY_CHECK_PLANTS` plants spread over the batch keep their
+    histories; returns their count and the largest relative metric difference.
+    """
+    index = np.unique(np.linspace(0, plants.size - 1, min(plants.size, HISTORY_CHECK_PLANTS))
+                      .astype(np.intp))
+    run = simulate(law, plants, options, tol, history=index)
+    return int(index.size), _largest_difference(run.metrics, compute_metrics(run.history, tol),
+                                                run.history_index)
+
+
+def bench_batch(n: int, repeats: int) -> dict:
+    """simulate (metrics only) on n plants, and the metric cross-check against histories."""
     _, law, plants, tol = _setup(n)
     options = SimulationOptions(HORIZON_S)
-    old_options = baseline.SimulationOptions(HORIZON_S)
     simulate(law, plants.subset(np.arange(10)), options, tol)  # warm-up
-    new_s = old_s = float("inf")
-    for i in range(max(repeats, baseline_repeats)):  # interleaved
-        if i < repeats:
-            new_s = min(new_s, _min_time(lambda: simulate(law, plants, options, tol), 1))
-        if i < baseline_repeats:
-            old_s = min(old_s, _min_time(lambda: compute_metrics(
-                baseline.simulate_batch(law, plants, old_options), tol), 1))
-    new_m = simulate(law, plants, options, tol).metrics
-    old_m = compute_metrics(baseline.simulate_batch(law, plants, old_options), tol)
+    new_s = _min_time(lambda: simulate(law, plants, options, tol), repeats)
+    checked, worst = history_check(law, plants, options, tol)
     return {"plants": n, "horizon_s": HORIZON_S, "samples": 1326, "substeps": 2,
-            "new_min_s": new_s, "baseline_min_s": old_s, "speedup": old_s / new_s,
-            "new_repeats": repeats, "baseline_repeats": baseline_repeats,
-            "largest_relative_metric_difference": _largest_difference(new_m, old_m)}
+            "new_min_s": new_s, "new_repeats": repeats, "history_check_plants": checked,
+            "largest_relative_metric_difference_vs_history": worst}
 
 
 def bench_threads(n: int, repeats: int) -> dict:
@@ -137,11 +156,7 @@ import sys
 sys.path.insert(0, {bench!r})
 import bench_simulation as b
 problem, law, plants, tol = b._setup({n})
-if {old}:
-    b.compute_metrics(b.baseline.simulate_batch(law, plants, b.baseline.SimulationOptions({h})),
-                      tol)
-else:
-    b.simulate(law, plants, b.SimulationOptions({h}), tol)
+b.simulate(law, plants, b.SimulationOptions({h}), tol)
 print(b.peak_rss_of_this_process_mib())
 """
 
@@ -157,10 +172,10 @@ def peak_rss_of_this_process_mib() -> float:
     return float("nan")
 
 
-def peak_rss_mib(n: int, old: bool) -> float:
+def peak_rss_mib(n: int) -> float:
     """Peak RSS (MiB) of a fresh process that simulates n plants x 1.2 s (interpreter and
     numpy included, about 40 MiB)."""
-    code = _PEAK_CODE.format(bench=str(ROOT / "benchmarks"), n=n, old=old, h=HORIZON_S)
+    code = _PEAK_CODE.format(bench=str(ROOT / "benchmarks"), n=n, h=HORIZON_S)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, check=True)
     return float(out.stdout.strip().splitlines()[-1])
@@ -174,7 +189,7 @@ def bench_million(horizon_s: float = 0.3) -> dict:
         "sys.argv = ['bsopt', 'simulate', '--plants', 'monte-carlo', '--n', '1e6', "
         f"'--horizon', '{horizon_s}', '--json']\n"
         "import bsopt.app\n"
-        "start = time.perf_counter()\n"
+        "start, code = time.perf_counter(), 0\n"
         "try:\n    bsopt.app.main()\nexcept SystemExit as e:\n    code = e.code\n"
         "print('WALL', time.perf_counter() - start, b.peak_rss_of_this_process_mib(), code, "
         "file=sys.stderr)\n"
@@ -187,25 +202,6 @@ def bench_million(horizon_s: float = 0.3) -> dict:
             "runs_listed": len(data["runs"]), "n_runs": data["summary"]["n_runs"]}
 
 
-def _baseline_table1(problem) -> dict:
-    """study.table1 with the 6cb4841 simulator under it."""
-    def old_simulate(controller, plants, options, tolerance_rad=None, history=None,
-                     progress=None, limit=True):
-        result = baseline.simulate_batch(controller, plants, baseline.SimulationOptions(
-            options.horizon_s, options.substeps, options.encoder_counts_per_rev,
-            options.dac_bits))
-        return SimulationRun(compute_metrics(result, tolerance_rad), result,
-                             np.arange(plants.size), plants, controller, options,
-                             result.t_s.size - 1, float(result.t_s[-1]))
-
-    saved = study.simulate
-    study.simulate = old_simulate
-    try:
-        return study.table1(problem)
-    finally:
-        study.simulate = saved
-
-
 def bench_single(repeats: int) -> dict:
     """One plant (Table 1's: box centre, Coulomb D) x 1.2 s, and all of table1()."""
     problem = load_problem()
@@ -214,16 +210,8 @@ def bench_single(repeats: int) -> dict:
     tol = study.default_tolerance_rad(problem, 1.0)
     options = SimulationOptions(HORIZON_S)
     new_s = _min_time(lambda: simulate(law, plant, options, tol), repeats)
-    old_s = _min_time(lambda: compute_metrics(baseline.simulate_batch(
-        law, plant, baseline.SimulationOptions(HORIZON_S)), tol), repeats)
     t1_new = _min_time(lambda: study.table1(problem), repeats)
-    t1_old = _min_time(lambda: _baseline_table1(problem), max(2, repeats // 2))
-    same = json.dumps(study.table1(problem)["ours"]) == json.dumps(
-        _baseline_table1(problem)["ours"])  # NaN == NaN in the text
-    return {"one_plant_new_min_s": new_s, "one_plant_baseline_min_s": old_s,
-            "one_plant_speedup": old_s / new_s, "table1_new_min_s": t1_new,
-            "table1_baseline_min_s": t1_old, "table1_speedup": t1_old / t1_new,
-            "table1_rows_identical": bool(same)}
+    return {"one_plant_new_min_s": new_s, "table1_new_min_s": t1_new}
 
 
 # --- commands ---------------------------------------------------------------------------
@@ -307,14 +295,14 @@ def baseline_tree(dest: Path) -> Path | None:
 
 
 def run(quick: bool = False, with_baseline_tree: bool = True) -> dict:
-    """Every figure of this benchmark with its baseline and target (seconds, MiB)."""
+    """Every figure of this benchmark and its target (seconds, MiB); the ``baseline_*``
+    keys of ``startup`` and ``report`` are the commands of 6cb4841 (``git archive``)."""
     reps = 2 if quick else 5
     out: dict = {"targets": TARGETS, "notes": []}
-    out["batch_1000"] = bench_batch(1000, reps, 2 if quick else 3)
-    out["batch_10000"] = bench_batch(10_000, reps, 1 if quick else 2)
+    out["batch_1000"] = bench_batch(1000, reps)
+    out["batch_10000"] = bench_batch(10_000, reps)
     out["batch_10000_two_threads"] = bench_threads(10_000, reps)
-    out["batch_10000_peak_rss_MiB"] = {"new": peak_rss_mib(10_000, False),
-                                       "baseline": peak_rss_mib(10_000, True)}
+    out["batch_10000_peak_rss_MiB"] = {"new": peak_rss_mib(10_000)}
     out["million_plants"] = bench_million()
     out["single_plant"] = bench_single(reps)
     with tempfile.TemporaryDirectory() as tmp:
@@ -326,43 +314,86 @@ def run(quick: bool = False, with_baseline_tree: bool = True) -> dict:
     return out
 
 
-def table(f: dict) -> str:
-    """The figures as the Markdown table docs/simulation.md quotes."""
+def _num(value, fmt: str, scale: float = 1.0, suffix: str = "") -> str:
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return "-"
+    return f"{value * scale:{fmt}}{suffix}"
+
+
+def table(f: dict, recorded: dict | None = None) -> str:
+    """The figures as the Markdown table docs/simulation.md quotes.
+
+    The 6cb4841 column: the commands of the baseline tree when this run timed them
+    (``baseline_*`` keys), else the numbers recorded in run_all.py (``recorded``:
+    ``RECORDED_BASELINES["6cb4841"]["figures"]`` unless given), marked "(rec.)";
+    a results.json of before issue 17 has its in-run baselines, which are shown.
+    """
+    rec = recorded if recorded is not None else RECORDED_BASELINES["6cb4841"]["figures"]
     b1, b10, t2 = f["batch_1000"], f["batch_10000"], f["batch_10000_two_threads"]
     one, st, rep = f["single_plant"], f["startup"], f["report"]
     rss, mil = f["batch_10000_peak_rss_MiB"], f["million_plants"]
+
+    def old(live, key, fmt, scale=1.0, suffix=""):
+        """(text, value) of the 6cb4841 figure: live when present, else recorded."""
+        if live is not None:
+            return _num(live, fmt, scale, suffix), live
+        value = rec.get(key)
+        return (_num(value, fmt, scale, suffix) + " (rec.)" if value is not None else "-"), None
+
+    def ratio(live, new):
+        return "-" if live is None or not new else f"{live / new:.2f} x"
+
+    o1 = old(b1.get("baseline_min_s"), "closed_loop_1000_s", ".3f", suffix=" s")
+    o10 = old(b10.get("baseline_min_s"), "closed_loop_10000_s", ".2f", suffix=" s")
+    orss = old(rss.get("baseline"), "closed_loop_10000_peak_rss_MiB", ".0f", suffix=" MiB")
+    oone = old(one.get("one_plant_baseline_min_s"), "one_plant_s", ".1f", 1e3, " ms")
+    ot1 = old(one.get("table1_baseline_min_s"), "table1_s", ".2f", suffix=" s")
+    ohelp = old(st.get("baseline_help_over_import_typer_rich"), "help_over_import_typer_rich",
+                ".2f")
+    osolve = old(st.get("baseline_solve_exact_s"), "solve_exact_cli_s", ".3f", suffix=" s")
+    orep = old(rep.get("baseline_wall_s"), "report_wall_s", ".1f", suffix=" s")
     rows = [
-        ("batch, 1,000 plants x 1.2 s", f"{b1['baseline_min_s']:.3f} s",
-         f"{b1['new_min_s']:.3f} s", f"{b1['speedup']:.2f} x", "<= 0.15 s"),
-        ("batch, 10,000 plants x 1.2 s", f"{b10['baseline_min_s']:.2f} s",
-         f"{b10['new_min_s']:.2f} s", f"{b10['speedup']:.2f} x", "<= 1.0 s"),
+        ("batch, 1,000 plants x 1.2 s", o1[0], f"{b1['new_min_s']:.3f} s",
+         ratio(o1[1], b1["new_min_s"]), "<= 0.15 s"),
+        ("batch, 10,000 plants x 1.2 s", o10[0], f"{b10['new_min_s']:.2f} s",
+         ratio(o10[1], b10["new_min_s"]), "<= 1.0 s"),
         ("same, chunks in 2 threads", "-", f"{t2['two_threads_min_s']:.2f} s",
          f"{t2['two_over_one']:.2f} of 1 thread", "-"),
-        ("peak RSS, 10,000 plants (fresh process)", f"{rss['baseline']:.0f} MiB",
-         f"{rss['new']:.0f} MiB", f"{rss['baseline'] / rss['new']:.1f} x", "< 300 MiB"),
+        ("peak RSS, 10,000 plants (fresh process)", orss[0], f"{rss['new']:.0f} MiB",
+         ratio(orss[1], rss["new"]), "< 300 MiB"),
         (f"`simulate --n 1e6 --horizon {mil['horizon_s']}` (wall, peak RSS)", "-",
          f"{mil['wall_s']:.0f} s, {mil['peak_rss_MiB']:.0f} MiB", "-", "bounded"),
-        ("one plant x 1.2 s (Coulomb, Table 1's)",
-         f"{one['one_plant_baseline_min_s'] * 1e3:.1f} ms",
-         f"{one['one_plant_new_min_s'] * 1e3:.1f} ms", f"{one['one_plant_speedup']:.1f} x", "-"),
-        ("`study.table1` (all 7 rows)", f"{one['table1_baseline_min_s']:.2f} s",
-         f"{one['table1_new_min_s']:.3f} s", f"{one['table1_speedup']:.1f} x", "<= 0.5 s"),
-        ("`bsopt --help` / `python -c 'import typer, rich'`",
-         f"{st.get('baseline_help_over_import_typer_rich', float('nan')):.2f}",
+        ("one plant x 1.2 s (Coulomb, Table 1's)", oone[0],
+         f"{one['one_plant_new_min_s'] * 1e3:.1f} ms", ratio(oone[1], one["one_plant_new_min_s"]),
+         "-"),
+        ("`study.table1` (all 7 rows)", ot1[0], f"{one['table1_new_min_s']:.3f} s",
+         ratio(ot1[1], one["table1_new_min_s"]), "<= 0.5 s"),
+        ("`bsopt --help` / `python -c 'import typer, rich'`", ohelp[0],
          f"{st['help_over_import_typer_rich']:.2f} ({st['help_s'] * 1e3:.0f} / "
          f"{st['import_typer_rich_s'] * 1e3:.0f} ms)", "-", "<= 1.6"),
-        ("`bsopt solve -m exact` (wall)", f"{st.get('baseline_solve_exact_s', float('nan')):.3f} s",
-         f"{st['solve_exact_s']:.3f} s", "-", "<= 0.3 s"),
-        ("`bsopt report` (wall)", f"{rep.get('baseline_wall_s', float('nan')):.1f} s",
-         f"{rep['new_wall_s']:.1f} s", f"{rep.get('speedup', float('nan')):.2f} x", "<= 5 s"),
+        ("`bsopt solve -m exact` (wall)", osolve[0], f"{st['solve_exact_s']:.3f} s",
+         ratio(osolve[1], st["solve_exact_s"]), "<= 0.3 s"),
+        ("`bsopt report` (wall)", orep[0], f"{rep['new_wall_s']:.1f} s",
+         ratio(orep[1], rep["new_wall_s"]), "<= 5 s"),
     ]
-    lines = ["| figure (minimum of runs) | 6cb4841 | now | ratio | target |",
+    lines = ["| figure (minimum of runs) | 6cb4841 | now | 6cb4841 / now | target |",
              "|---|---|---|---|---|"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
-    same = b1["largest_relative_metric_difference"], b10["largest_relative_metric_difference"]
-    lines.append(f"\nLargest relative metric difference, now against 6cb4841: {same[0]:g} "
-                 f"(1,000 plants), {same[1]:g} (10,000); Table 1 rows identical: "
-                 f"{one['table1_rows_identical']}.")
+    lines.append("\n(rec.): recorded once in benchmarks/run_all.py (RECORDED_BASELINES, "
+                 "another run and possibly another machine: no ratio); the others measured "
+                 "in this run.")
+    if "largest_relative_metric_difference_vs_history" in b1:
+        lines.append(
+            "Largest relative metric difference, streamed against computed from kept histories: "
+            f"{b1['largest_relative_metric_difference_vs_history']:g} "
+            f"({b1['history_check_plants']:,} of 1,000 plants), "
+            f"{b10['largest_relative_metric_difference_vs_history']:g} "
+            f"({b10['history_check_plants']:,} of 10,000).")
+    elif "largest_relative_metric_difference" in b1:  # a results.json of before issue 17
+        lines.append(f"Largest relative metric difference, now against 6cb4841: "
+                     f"{b1['largest_relative_metric_difference']:g} (1,000 plants), "
+                     f"{b10['largest_relative_metric_difference']:g} (10,000); Table 1 rows "
+                     f"identical: {one.get('table1_rows_identical')}.")
     return "\n".join(lines)
 
 
@@ -376,7 +407,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.table is not None:
         data = json.loads(args.table.read_text(encoding="utf-8"))
-        print(table(data["benchmarks"]["bench_simulation"]["figures"]))
+        recorded = ((data.get("recorded_baselines") or {}).get("6cb4841") or {}).get("figures")
+        print(table(data["benchmarks"]["bench_simulation"]["figures"], recorded))
         return
     figures = run(args.quick, not args.no_baseline_tree)
     print(json.dumps(figures, indent=1))
