@@ -134,6 +134,23 @@ def test_casadi_and_cvxpy_on_the_papers_problem(paper_problem):
     check_plan(convex, Envelope.from_problem(paper_problem))
 
 
+def test_an_lp_clarabel_cannot_answer_is_solved_by_highs(paper_problem, monkeypatch):
+    # Clarabel stood in for by a solver that is not installed: every LP raises, HiGHS
+    # answers, and the bracket is the same discretisation's (the LP optimum is unique
+    # in T; the two solvers agree to their tolerances, 1e-6 relative is ample).
+    from ballscrew_opt.planning import convex as convex_module
+
+    reference = solve_convex(paper_problem, intervals=100)
+    monkeypatch.setattr(convex_module, "_SOLVER", "NOT_INSTALLED")
+    fallback = solve_convex(paper_problem, intervals=100)
+    assert fallback.success, fallback.message
+    assert fallback.details["fallback_solves"] == fallback.details["lp_solves"]
+    assert "re-solved by HIGHS" in fallback.message
+    assert reference.details["fallback_solves"] == 0
+    np.testing.assert_allclose(fallback.details["bracket_s"], reference.details["bracket_s"],
+                               rtol=1e-6)
+
+
 @pytest.mark.slow
 def test_casadi_converges_like_one_over_n(paper_problem):
     exact = solve_exact(paper_problem).t_f_s

@@ -65,6 +65,11 @@ WIDE_BRACKET = 0.01
 #: Each LP's crossing of the target distance is pinned to this relative width.
 CROSSING_RTOL = 1e-7
 _SOLVER = "CLARABEL"
+#: An LP Clarabel answers only "optimal_inaccurate" (or fails on) is solved again by
+#: HiGHS (a simplex LP solver, a requirement of cvxpy): seen once in a few thousand
+#: LPs, on a move of 6.4 s probed at T = 0.51 s, and not reproducible alone
+#: (tests/test_planning_curve.py). The answer is kept only if HiGHS calls it optimal.
+_FALLBACK_SOLVER = "HIGHS"
 #: Self-checks a bracket's plan must pass (planning/checks.py).
 CHECK_TOLERANCES = PlanTolerances()
 
@@ -131,6 +136,7 @@ class _Lp:
             ]
             self.a = None
         self.x, self.v = x, v
+        self.fallback_solves = 0  # LPs Clarabel left inaccurate that HiGHS solved
         self.problem = cp.Problem(cp.Maximize(x[n]), cons)
         if not self.problem.is_dpp():  # a programming error, not a user error
             raise RuntimeError(f"the {kind} LP is not DPP; every solve would re-canonicalise")
@@ -149,15 +155,19 @@ class _Lp:
         self.vcap_h.value = self.vcap.value * h
         self.a_max_h2.value = self.a_max.value * h * h / 2
         self.a_min_h2.value = self.a_min.value * h * h / 2
-        try:
-            self.problem.solve(solver=_SOLVER)
-        except cp.error.SolverError as exc:
-            raise RuntimeError(f"cvxpy/{_SOLVER} failed at T = {duration:g}: {exc}") from None
-        if self.problem.status != cp.OPTIMAL:
-            raise RuntimeError(
-                f"cvxpy/{_SOLVER} returned status {self.problem.status!r} at T = {duration:g}"
-            )
-        return float(self.x.value[n])
+        first = None
+        for solver in (_SOLVER, _FALLBACK_SOLVER):
+            try:
+                self.problem.solve(solver=solver)
+            except cp.error.SolverError as exc:
+                status = f"an error ({exc})"
+            else:
+                status = repr(self.problem.status)
+                if self.problem.status == cp.OPTIMAL:
+                    self.fallback_solves += solver != _SOLVER
+                    return float(self.x.value[n])
+            first = first or f"cvxpy/{solver} returned {status} at T = {duration:g}"
+        raise RuntimeError(f"{first}, and cvxpy/{_FALLBACK_SOLVER} returned {status}")
 
 
 @lru_cache(maxsize=8)
@@ -233,6 +243,7 @@ def convex_bracket(
         a_low_cap = np.min(forward.acceleration_bounds(np.array(speeds), 1.0)[0])
     _, a_high_0 = forward.acceleration_bounds(0.0, 1.0)
     restriction, relaxation = _lps(intervals, (len(upper_rows), len(lower_rows)))
+    fallbacks_before = restriction.fallback_solves + relaxation.fallback_solves
     if plain:
         scaled = [(betas * a_ref / upper, alphas * v_ref / upper),
                   (betas * a_ref / -lower, alphas * v_ref / -lower)]
@@ -290,7 +301,11 @@ def convex_bracket(
         "intervals": intervals,
         "lp_solves": solves,
         "solver": _SOLVER,
+        "fallback_solves": restriction.fallback_solves + relaxation.fallback_solves
+        - fallbacks_before,
     }
+    solver_note = _SOLVER + (f"; {details['fallback_solves']} re-solved by {_FALLBACK_SOLVER}"
+                             if details["fallback_solves"] else "")
     # Self-checks (planning/checks.py): the restriction's plan, and the bracket
     # against the exact optimum, which it must contain.
     from ballscrew_opt.planning.exact import exact_plan
@@ -309,7 +324,7 @@ def convex_bracket(
         return PlanResult(
             "convex",
             STATUS_SOLVER_FAILURE,
-            f"{_SOLVER} reported optimal LPs but {failure}",
+            f"{solver_note} reported optimal LPs but {failure}",
             distance_rad,
             solve_time_s=time.perf_counter() - start,
             details=details,
@@ -317,7 +332,7 @@ def convex_bracket(
     return PlanResult(
         method="convex",
         status=STATUS_OPTIMAL,
-        message=f"certified bracket from {solves} LP solves ({_SOLVER})"
+        message=f"certified bracket from {solves} LP solves ({solver_note})"
         + (
             f"; wide ({100 * (t_hi - t_lo) / t_hi:.1f} %): raise the number of intervals"
             if (t_hi - t_lo) / t_hi > WIDE_BRACKET
