@@ -11,7 +11,7 @@ import pytest
 from ballscrew_opt import load_problem
 from ballscrew_opt.identification.bounds import identify_friction
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate
-from ballscrew_opt.simulation.plant import COULOMB_VELOCITY_RAD_S, make_plants
+from ballscrew_opt.simulation.plant import make_plants
 from ballscrew_opt.studies.adapt import _box_law, robust_plan, zoh_reaching_floor
 from ballscrew_opt.studies.simulate import Setting
 
@@ -71,8 +71,7 @@ def test_true_plant_and_friction_always_inside():
     widths = []
     for i in range(n):
         r = identify_friction(counts[:, i], u[:, i], problem.controller.sample_time_s, 1000,
-                              pl.disturbance_max, _prior(problem),
-                              smoothing_velocity_rad_s=COULOMB_VELOCITY_RAD_S)
+                              pl.disturbance_max, _prior(problem))
         b = r.box
         assert r.consistent
         assert b[0] <= beta[i] <= b[1] and b[2] <= alpha[i] <= b[3]
@@ -98,8 +97,7 @@ def test_friction_three_times_the_bound_is_detected():
                       substeps=4)
     for i in range(2):
         r = identify_friction(counts[:, i], u[:, i], problem.controller.sample_time_s, 1000,
-                              pl.disturbance_max, _prior(problem),
-                              smoothing_velocity_rad_s=COULOMB_VELOCITY_RAD_S)
+                              pl.disturbance_max, _prior(problem))
         assert not r.consistent
         assert r.box == r.prior
 

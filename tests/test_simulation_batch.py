@@ -166,7 +166,8 @@ def test_a_diverging_run_never_settles_and_reports_inf(problem, tol):
     # beta = 1e-7 with alpha = 0.02: RK4's step is far beyond its stability limit
     law = ImprovedGSMC.from_problem(problem, closed_form_arrival(problem).trajectory())
     p = problem.plant
-    plants = make_plants([1e-7, p.beta_nominal], [0.02, p.alpha_nominal], ["coulomb", "none"],
+    # (no dry friction on it: a stop resolved exactly inside the step would tame it)
+    plants = make_plants([1e-7, p.beta_nominal], [0.02, p.alpha_nominal], ["constant", "none"],
                          [0.03, 0.0])
     with pytest.raises(SpecError, match="RK4 step"):
         simulate(law, plants, SimulationOptions(1.0), tol)

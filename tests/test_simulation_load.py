@@ -30,7 +30,6 @@ from ballscrew_opt.planning.exact import solve_exact
 from ballscrew_opt.problem_io import problem_from_dict
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate, simulate_batch
 from ballscrew_opt.simulation.plant import (
-    COULOMB_VELOCITY_RAD_S,
     make_plants,
     monte_carlo_plants,
     nominal_plants,
@@ -121,42 +120,79 @@ def test_plant_sets_carry_the_load(vertical):
     assert not mc0.has_constant_load
 
 
-def _right_hand_side(plants, i, u):
-    """beta theta'' = u + d(t) - L - F tanh(theta'/v_s) - alpha theta', written anew."""
+def _stick_slip_step(plants, i, u, t0, t1, x):
+    """beta theta'' = u + d(t) - L - F sgn(theta') - alpha theta' with stiction, written
+    anew on solve_ivp: slip with the friction's sign fixed up to the event theta' = 0,
+    then stick (while |u + d - L| <= F, up to the event |u + d - L| = F) or reverse."""
     beta, alpha = plants.beta[i], plants.alpha[i]
     coul, load = plants.coulomb_level[i], plants.constant_load[i]
     amp, w2 = plants.sinusoid_amplitude[i], 2 * math.pi * plants.sinusoid_frequency_hz[i]
     phase, const = plants.sinusoid_phase_rad[i], plants.constant[i]
 
-    def rhs(t, y):
-        d = const + amp * math.sin(w2 * t + phase)
-        friction = coul * math.tanh(y[1] / COULOMB_VELOCITY_RAD_S)
-        return [y[1], (u + d - load - friction - alpha * y[1]) / beta]
+    def drive(t):
+        return u + const + amp * math.sin(w2 * t + phase) - load
 
-    return rhs
+    t, x = t0, np.array(x, dtype=float)
+    while t < t1 - 1e-15:
+        if x[1] == 0.0 and abs(drive(t)) <= coul:  # stuck until the drive breaks away
+            def breaks(tt, y):
+                return abs(drive(tt)) - coul
+            breaks.terminal, breaks.direction = True, 1
+            sol = solve_ivp(lambda tt, y: [0.0, 0.0], (t, t1), x, events=breaks,
+                            rtol=1e-12, atol=1e-14)
+            if sol.status != 1:
+                return x
+            t = float(sol.t_events[0][0]) + 1e-13
+            continue
+        s = np.sign(x[1]) if x[1] != 0.0 else np.sign(drive(t))
+
+        def rhs(tt, y, s=s):
+            return [y[1], (drive(tt) - coul * s - alpha * y[1]) / beta]
+
+        def stops(tt, y, s=s):
+            return y[1] * s
+        stops.terminal, stops.direction = True, -1
+        sol = solve_ivp(rhs, (t, t1), x, events=stops if coul else None,
+                        rtol=1e-12, atol=1e-14)
+        x = sol.y[:, -1].copy()
+        if sol.status == 1:
+            t = float(sol.t_events[0][0])
+            x = np.array([sol.y_events[0][0][0], 0.0])
+        else:
+            t = t1
+    return x
 
 
 def test_right_hand_side_against_solve_ivp(vertical):
-    # The simulator's RK4 (h = T_s / 4) against solve_ivp (rtol 1e-11) on the same held
-    # inputs, for plants with a load, a constant and a sinusoidal disturbance. RK4's
-    # error on these smooth right-hand sides is O(h^4) ~ 1e-12 rad per sample; 1e-9 rad
-    # (1/500,000 of an encoder count) over 300 samples leaves room. (Dry friction is
-    # left out: its tanh(theta'/0.1 rad/s) is crossed within 5 us of the start, which
-    # no step of T_s / 4 resolves; that smoothing is the model, see plant.py.)
+    # The simulator's RK4 (h = T_s / 4) with its stick/slip switch against solve_ivp
+    # (rtol 1e-12) with events on the same held inputs, for plants with a load, a
+    # constant and a sinusoidal disturbance and dry friction with stiction. RK4's error
+    # on the smooth pieces is O(h^4) ~ 1e-12 rad per sample and the stops are located
+    # exactly on a drive held over the step; 1e-9 rad (1/500,000 of an encoder count)
+    # over 300 samples leaves room. With a sinusoid the simulator fixes the friction's
+    # direction at each step's start and locates a stop on the step's mid-step drive:
+    # a breakaway is found up to one step (h = 0.25 ms) late, so that plant gets 1e-6 rad.
     p = vertical.plant
-    plants = make_plants([p.beta_min, p.beta_max, 6e-5], [p.alpha_max, p.alpha_min, 1e-4],
-                         ["none", "sinusoid", "constant"], [0.0, 0.021, -0.015],
-                         [5.0, 7.0, 5.0], [0.0, 0.3, 0.0], constant_load=[0.084, 0.156, 0.12])
+    plants = make_plants([p.beta_min, p.beta_max, 6e-5, 7e-5, 5.5e-5],
+                         [p.alpha_max, p.alpha_min, 1e-4, 1.5e-4, 8e-5],
+                         ["none", "sinusoid", "constant", "constant", "sinusoid"],
+                         [0.0, 0.021, -0.015, 0.02, 0.021],
+                         [5.0, 7.0, 5.0, 5.0, 11.0], [0.0, 0.3, 0.0, 0.0, 1.0],
+                         constant_load=[0.084, 0.156, 0.12, 0.156, 0.1],
+                         friction=[0.0, 0.0, 0.0, 0.05, 0.04])
     ctrl = ImprovedGSMC.from_problem(vertical, solve_exact(vertical).trajectory)
     options = SimulationOptions(0.3, substeps=4)
     res = simulate_batch(ctrl, plants, options)
     ts = ctrl.sample_time_s
+    stuck_samples = 0
     for i in range(plants.size):
+        tol = 1e-6 if plants.sinusoid_amplitude[i] and plants.coulomb_level[i] else 1e-9
         x = np.zeros(2)
         for k in range(res.u_applied.shape[0]):
-            rhs = _right_hand_side(plants, i, res.u_applied[k, i])
-            x = solve_ivp(rhs, (k * ts, (k + 1) * ts), x, rtol=1e-11, atol=1e-12).y[:, -1]
-            assert x[0] == pytest.approx(res.theta_rad[k + 1, i], abs=1e-9), (i, k)
+            x = _stick_slip_step(plants, i, res.u_applied[k, i], k * ts, (k + 1) * ts, x)
+            assert x[0] == pytest.approx(res.theta_rad[k + 1, i], abs=tol), (i, k)
+            stuck_samples += plants.coulomb_level[i] > 0 and res.theta_dot_rad_s[k + 1, i] == 0
+    assert stuck_samples > 0  # the friction plants do stick (at the start, at the end)
 
 
 def test_an_exactly_known_load_is_cancelled_by_the_feedforward(vertical):

@@ -4,7 +4,12 @@
 of Table 1, written by this module's ``__main__`` (first with the simulator of
 commit 6cb4841; regenerated once when the five copies of the sliding-mode law
 became one, issue 17, which moved the metrics by at most 3e-10 relative on the
-stable cases). The references the controllers follow are stored with them,
+stable cases; and again when dry friction became Coulomb friction with stiction
+instead of F tanh(theta'/0.1 rad/s), issue 18: only plants with dry friction moved,
+e.g. Table 1's nominal GSMC arrival 2.2598 -> 2.3177 s, its quantised SMC row from
+1.5159 s to never within one count in 3 s (the plant sticks short of the band), one
+vertex plant of the paper plan from settling at 1.464 s to never). The references
+the controllers follow are stored with them,
 sampled on the simulation grid (``simulation_pinned_references.npz``), so the
 pins test the simulator and the law, not the planners.
 

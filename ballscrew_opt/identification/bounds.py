@@ -534,8 +534,7 @@ class FrictionIdentification:
 def friction_constraints(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
-    smoothing_velocity_rad_s: float = 0.0, windows: tuple[int, ...] = WINDOW_SAMPLES,
-    constant_load: tuple[float, float] = (0.0, 0.0),
+    windows: tuple[int, ...] = WINDOW_SAMPLES, constant_load: tuple[float, float] = (0.0, 0.0),
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Inequalities A [beta, alpha, f_c] <= b of one logged move from rest (one plant).
 
@@ -558,10 +557,6 @@ def friction_constraints(
     prior : dict
         beta_min ... alpha_max, coulomb_min, coulomb_max (scalars).
     input_error_bound : float
-    smoothing_velocity_rad_s : float, default 0
-        When the friction is f_c tanh(theta'/v_s) instead of f_c sgn(theta')
-        (the simulator's Coulomb class, v_s = 0.1 rad/s), the gap
-        f_c (1 - tanh(v_min / v_s)) on proven samples is added to D.
     constant_load : (float, float), default (0, 0)
         [L_min, L_max], a known constant load (as :func:`move_constraints`).
 
@@ -609,9 +604,6 @@ def friction_constraints(
     sig_lo = np.where(pos, 1.0, -1.0)
     sig_hi = np.where(neg, -1.0, 1.0)
     known = pos | neg
-    gap = 0.0
-    if smoothing_velocity_rad_s > 0:
-        gap = c_max * (1.0 - math.tanh(SIGN_VELOCITY_MIN_RAD_S / smoothing_velocity_rad_s))
     # F(t_k) = sum_{j<k} sigma_j h (t_k - t_j - h/2): cumulative sums of sigma h and
     # sigma h (t_j + h/2)
     def f_of(sig):
@@ -625,7 +617,7 @@ def friction_constraints(
     rows_lo.append(np.stack([p[k], trap[k] - quad[k], f_lo[k]], axis=1))
     rows_hi.append(np.stack([p[k] + q, trap[k] + q * tk + quad[k], f_hi[k]], axis=1))
     rhs.append(u2[k] - 0.5 * load_hat * tk * tk)
-    width.append(0.5 * (d_tot + gap + load_hw) * tk * tk)
+    width.append(0.5 * (d_tot + load_hw) * tk * tk)
     ksum = np.concatenate([[0], np.cumsum(known)])
     for m in windows:
         if 2 * m >= n:
@@ -645,7 +637,7 @@ def friction_constraints(
         rows_lo.append(np.stack([second - 2.0 * q, q_mid - w * q - e_quad, fw], axis=1))
         rows_hi.append(np.stack([second + 2.0 * q, q_mid + w * q + e_quad, fw], axis=1))
         rhs.append(u2[a_] - 2.0 * u2[j] + u2[b_] - load_hat * w * w)
-        width.append(np.full(j.size, (d_tot + gap + load_hw) * w * w))
+        width.append(np.full(j.size, (d_tot + load_hw) * w * w))
     lo, hi = np.concatenate(rows_lo), np.concatenate(rows_hi)
     r, wd = np.concatenate(rhs), np.concatenate(width)
     scale = (np.abs(r) + wd + b_max * np.maximum(np.abs(lo[:, 0]), np.abs(hi[:, 0]))
@@ -697,7 +689,7 @@ def lp_box_nd(lower, upper, a_matrix, b_vector):
 def identify_friction(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
-    smoothing_velocity_rad_s: float = 0.0, constant_load: tuple[float, float] = (0.0, 0.0),
+    constant_load: tuple[float, float] = (0.0, 0.0),
 ) -> FrictionIdentification:
     """The (beta, alpha, f_c) box of one logged move from rest (:func:`friction_constraints`).
 
@@ -709,8 +701,7 @@ def identify_friction(
     prior_t = tuple(float(prior[k]) for k in keys)
     a, b, known = friction_constraints(position_counts, input_applied, sample_time_s,
                                        counts_per_rev, disturbance_max, prior,
-                                       input_error_bound, smoothing_velocity_rad_s,
-                                       constant_load=constant_load)
+                                       input_error_bound, constant_load=constant_load)
     lower = np.array(prior_t[0::2])
     upper = np.array(prior_t[1::2])
     res = lp_box_nd(lower, upper, a, b)
@@ -727,7 +718,7 @@ def identify_friction(
 def refine_friction(
     first: Identification, position_counts, input_applied, sample_time_s: float,
     counts_per_rev: float, disturbance_max: float, coulomb, input_error_bound: float = 0.0,
-    smoothing_velocity_rad_s: float = 0.0, constant_load: tuple[float, float] = (0.0, 0.0),
+    constant_load: tuple[float, float] = (0.0, 0.0),
 ) -> FrictionIdentification:
     """The (beta, alpha, f_c) box of one plant's move, starting from its (beta, alpha) cut.
 
@@ -748,7 +739,7 @@ def refine_friction(
         D without the friction, input units.
     coulomb : tuple of 2 floats
         Prior [coulomb_min, coulomb_max], input units.
-    input_error_bound, smoothing_velocity_rad_s : float
+    input_error_bound : float
         As :func:`identify_friction`.
     constant_load : (float, float), default (0, 0)
         [L_min, L_max] of a known constant load (:func:`move_constraints`).
@@ -766,8 +757,7 @@ def refine_friction(
     keys = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
     inner = dict(zip(keys, tuple(first.box) + (c0, c1), strict=True))
     fr = identify_friction(position_counts, input_applied, sample_time_s, counts_per_rev,
-                           disturbance_max, inner, input_error_bound, smoothing_velocity_rad_s,
-                           constant_load)
+                           disturbance_max, inner, input_error_bound, constant_load=constant_load)
     rows = first.rows + fr.rows
     if not fr.consistent:
         return FrictionIdentification(prior6, prior6, False, rows, fr.sign_known_fraction,

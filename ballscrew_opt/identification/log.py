@@ -339,7 +339,6 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
     FrictionIdentification
     """
     from ballscrew_opt.identification.bounds import Polygon, refine_friction
-    from ballscrew_opt.simulation.plant import COULOMB_VELOCITY_RAD_S
 
     p = problem.plant
     if prior is None:
@@ -349,8 +348,7 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
                          disturbance_max=p.disturbance_max + prior[5])
     return refine_friction(first, log.position_counts, log.input_applied, log.sample_time_s,
                            log.encoder_counts_per_rev, p.disturbance_max, prior[4:],
-                           input_error_bound, COULOMB_VELOCITY_RAD_S,
-                           (p.constant_load_min, p.constant_load_max))
+                           input_error_bound, (p.constant_load_min, p.constant_load_max))
 
 
 def identification_bound(problem: Problem) -> float:

@@ -8,10 +8,15 @@ For samples k = 0, 1, ..., N-1 at t_k = k Ts (Ts = ``controller.sample_time_s``)
 2. request u_k = law(t_k, theta, theta') for all plants at once, clip it to the
    limits when the controller saturates, optionally round it to the D/A's
    2^bits levels over [u_min, u_max];
-3. hold u_k and integrate beta theta'' + alpha theta' + f_c tanh(theta'/v_s) + L
+3. hold u_k and integrate beta theta'' + alpha theta' + F sgn(theta') + L
    = u_k + d(t) over [t_k, t_k + Ts] by classical RK4 with ``substeps`` equal
    steps (:func:`~ballscrew_opt.simulation.plant.acceleration`, the one
    right-hand side; L is each plant's constant load, held with d's constant part).
+   The dry friction F has stiction: before each step its direction is fixed
+   (:func:`~ballscrew_opt.simulation.plant.coulomb_direction`: the motion's sign,
+   or at rest the drive's when it exceeds F, else stuck), after it the plants
+   that stopped inside the step are resolved exactly
+   (:func:`~ballscrew_opt.simulation.plant.resolve_stops`).
 
 The controller is anything that meets the contract of
 :mod:`ballscrew_opt.control.sliding`. A stock
@@ -25,8 +30,8 @@ How it is made fast (issue 13)
 ------------------------------
 What is *not* computed:
 
-* sin is evaluated only for the plants with a sinusoid, tanh only for those
-  with Coulomb friction, random numbers are drawn only over the range of plants
+* sin is evaluated only for the plants with a sinusoid, the stick/slip switch
+  only for those with dry friction, random numbers are drawn only over the range of plants
   that need them (the stream stays the one of the original, position by
   position, through ``PCG64.advance``);
 * inside a chunk the plants are ordered sinusoid first and Coulomb next, so
@@ -37,8 +42,8 @@ What is *not* computed:
   histories are kept only for the plants asked for (``history``), so memory is
   bounded whatever the plant count and the horizon, apart from O(n) metrics;
 * plants are simulated in chunks of at most ``chunk_plants``;
-* one to four plants under a stock controller run in plain Python floats
-  (numpy's per-call overhead exceeds the work), with numpy's own tanh and sin.
+* one to four plants without dry friction under a stock controller run in plain
+  Python floats (numpy's per-call overhead exceeds the work), with numpy's own sin.
 
 A sliding-mode loop with sgn switching carries a rounding difference of one
 unit in the last place into metric differences of 1e-12 ... 1e-9 (and, with a
@@ -63,10 +68,10 @@ from ballscrew_opt.control.sliding import SlidingModeController
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.metrics import MetricsAccumulator, RunMetrics, compute_metrics
 from ballscrew_opt.simulation.plant import (
-    COULOMB_VELOCITY_RAD_S,
     PlantSet,
     acceleration,
-    friction_force,
+    coulomb_direction,
+    resolve_stops,
 )
 
 #: Plants per chunk of the batch path. Measured on the 2-core benchmark machine
@@ -270,10 +275,10 @@ def estimate(
 
 
 def stiffest_rate_per_s(plants: PlantSet) -> float:
-    """Largest (alpha + F / v_s) / beta over the plants, 1/s: the stiffest mode of the
-    right-hand side beta theta'' = -alpha theta' - F tanh(theta'/v_s) + u + d."""
-    rate = (np.abs(plants.alpha) + plants.coulomb_level / COULOMB_VELOCITY_RAD_S) / plants.beta
-    return float(np.max(rate))
+    """Largest |alpha| / beta over the plants, 1/s: the stiffest mode of the right-hand
+    side beta theta'' = -alpha theta' + u + d - L - F s (the dry friction's stick/slip
+    is resolved inside the step, not integrated: it adds no stiffness)."""
+    return float(np.max(np.abs(plants.alpha) / plants.beta))
 
 
 #: Parameter names of the library's messages; the CLI passes its flags instead.
@@ -329,8 +334,8 @@ def check_step(plants: PlantSet, sample_time_s: float, substeps: int,
     """Refuse (SpecError) an RK4 step h = Ts / substeps that is unstable for a plant.
 
     RK4 on theta'' = -lambda theta' is stable for h lambda < 2.785; the cap is
-    h lambda <= RK4_STABILITY_LIMIT with lambda = (|alpha| + F/v_s)/beta of the
-    stiffest plant (beyond it the run diverges to inf/NaN).
+    h lambda <= RK4_STABILITY_LIMIT with lambda = |alpha|/beta of the stiffest plant
+    (beyond it the run diverges to inf/NaN).
     """
     names = {**LIMIT_NAMES, **(names or {})}
     h = sample_time_s / substeps
@@ -338,7 +343,7 @@ def check_step(plants: PlantSet, sample_time_s: float, substeps: int,
     if h * rate > RK4_STABILITY_LIMIT:
         raise SpecError(
             f"{names['sample_time']} = {_g(sample_time_s)} s / {names['substeps']} = {substeps} "
-            f"is an RK4 step of {_g(h)} s, but the stiffest plant's rate (alpha + F/v_s)/beta "
+            f"is an RK4 step of {_g(h)} s, but the stiffest plant's rate alpha/beta "
             f"= {_g(rate)} 1/s needs a step <= {_g(RK4_STABILITY_LIMIT / rate)} s to stay "
             f"stable; raise {names['substeps']}, or pass {names['no_limit']}"
         )
@@ -503,7 +508,7 @@ class _Simulation:
     # -- driver --
     def run(self) -> None:
         n = self.plants.size
-        if self.stock and n <= SCALAR_MAX_PLANTS:
+        if self.stock and n <= SCALAR_MAX_PLANTS and not np.any(self.plants.coulomb_level):
             self._run_scalar()
             return
         if n == 1 and self.metrics is not None:
@@ -572,8 +577,9 @@ class _Simulation:
     def _run_scalar(self) -> None:
         """The batch path's arithmetic, operation for operation, on Python floats.
 
-        numpy's tanh and sin are called on scalars: they return what the array
-        loops return (math.tanh differs from numpy's SIMD tanh in the last place).
+        For plants without dry friction (the stick/slip switch runs on the batch
+        path). numpy's sin is called on scalars: it returns what the array loops
+        return (math.sin may differ in the last place).
         """
         plants, opts, c = self.plants, self.options, self.controller
         n, big_n = plants.size, self.n_samples
@@ -592,15 +598,10 @@ class _Simulation:
         dac_step = None
         if opts.dac_bits is not None:
             dac_step = (c.u_max - c.u_min) / (2.0 ** opts.dac_bits - 1.0)
-        any_coulomb = bool(np.any(plants.coulomb_level != 0))
         theta_h = np.empty((big_n + 1, n))
         omega_h = np.empty((big_n + 1, n))
         ureq_h, uapp_h, s_h = np.empty((big_n, n)), np.empty((big_n, n)), np.empty((big_n, n))
         sin = np.sin
-
-        def tanh(x):  # numpy's, as the batch path's (math.tanh differs in the last bit)
-            return float(np.tanh(x))
-
         u_min = c.u_min
         for i in range(n):
             law = c.bind(i)  # the controller's law on Python floats for plant i
@@ -616,8 +617,6 @@ class _Simulation:
             w2 = 2.0 * math.pi * float(plants.sinusoid_frequency_hz[i])
             phase = float(plants.sinusoid_phase_rad[i])
             rnd = float(plants.random_amplitude[i])
-            neg_coul = -float(plants.coulomb_level[i])
-            coulomb = any_coulomb
             xi_col = xi_all[:, i].tolist() if xi_all is not None else None
             th, om = 0.0, 0.0
             th_list, om_list = [0.0], [0.0]
@@ -661,17 +660,13 @@ class _Simulation:
                     else:
                         drive_mid = drive_end = drive_start
                     # RK4 on the one right-hand side (plant.acceleration)
-                    a1 = acceleration(drive_start, om, alpha, inv_beta,
-                                      friction_force(neg_coul, om, tanh) if coulomb else None)
+                    a1 = acceleration(drive_start, om, alpha, inv_beta)
                     v2 = om + half_h * a1
-                    a2 = acceleration(drive_mid, v2, alpha, inv_beta,
-                                      friction_force(neg_coul, v2, tanh) if coulomb else None)
+                    a2 = acceleration(drive_mid, v2, alpha, inv_beta)
                     v3 = om + half_h * a2
-                    a3 = acceleration(drive_mid, v3, alpha, inv_beta,
-                                      friction_force(neg_coul, v3, tanh) if coulomb else None)
+                    a3 = acceleration(drive_mid, v3, alpha, inv_beta)
                     v4 = om + h * a3
-                    a4 = acceleration(drive_end, v4, alpha, inv_beta,
-                                      friction_force(neg_coul, v4, tanh) if coulomb else None)
+                    a4 = acceleration(drive_end, v4, alpha, inv_beta)
                     th = th + sixth_h * (om + 2.0 * v2 + 2.0 * v3 + v4)
                     om = om + sixth_h * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
                 th_list.append(th)
@@ -719,13 +714,11 @@ class _Chunk:
             p.sinusoid_frequency_hz)
         self.phase = pick(p.sinusoid_phase_rad)
         self.rnd = pick(p.random_amplitude)
-        self.neg_coul = -pick(p.coulomb_level)
+        self.coulomb = pick(p.coulomb_level)
         k = self.key
         self.n_sin = int(np.sum(k <= 1))
         c_idx = np.flatnonzero((k == 1) | (k == 2))
         self.c_lo, self.c_hi = ((int(c_idx[0]), int(c_idx[-1]) + 1) if c_idx.size else (0, 0))
-        # like the original: the velocity term is evaluated when any plant has one
-        self.any_coulomb = bool(np.any(p.coulomb_level != 0))
         r_pos = np.flatnonzero(self.rnd != 0)
         self.r_pos = _slice_or_index(r_pos) if r_pos.size else None
         self.r_sin = bool(r_pos.size and np.any(k[r_pos] <= 1))
@@ -784,23 +777,21 @@ class _Chunk:
         tpb = self.const.copy()  # time part without the sinusoid (constant + random)
         tps_blk = np.empty((block, nodes, ns)) if ns else None
         t_blk = np.empty((block, nodes)) if ns else None
-        # Coulomb: vp = -F tanh(v / v_s) on the Coulomb slice, exactly 0 elsewhere
+        # Dry friction: vp = -F s on the friction slice over each step, s fixed before it
+        # (plant.coulomb_direction), the stops in it resolved after it
+        # (plant.resolve_stops); exactly 0 elsewhere
         c_lo, c_hi = self.c_lo, self.c_hi
-        coul_on = self.any_coulomb and c_hi > c_lo
+        coul_on = c_hi > c_lo
         vp = np.zeros(n)
         vp_c = vp[c_lo:c_hi]
-        c_neg = self.neg_coul[c_lo:c_hi]
-        c_v = (om[c_lo:c_hi], v2[c_lo:c_hi], v3[c_lo:c_hi], v4[c_lo:c_hi])
+        c_f = self.coulomb[c_lo:c_hi]
+        c_alpha, c_inv_beta = self.alpha[c_lo:c_hi], self.inv_beta[c_lo:c_hi]
+        c_th, c_om = th[c_lo:c_hi], om[c_lo:c_hi]
         alpha, inv_beta = self.alpha, self.inv_beta
 
-        def stage(d, v, vc, a):
-            """a = plant.acceleration(d, v, ...): the one right-hand side; the friction
-            (plant.friction_force) only on the chunk's Coulomb slice, exactly 0 elsewhere."""
-            if coul_on:
-                vp_c[...] = friction_force(c_neg, vc)
-                copyto(a, acceleration(d, v, alpha, inv_beta, vp))
-            else:
-                copyto(a, acceleration(d, v, alpha, inv_beta))
+        def stage(d, v, a):
+            """a = plant.acceleration(d, v, ...): the one right-hand side."""
+            copyto(a, acceleration(d, v, alpha, inv_beta, vp if coul_on else None))
 
         # random stream: positions k * n_total + global index, as the original drew them
         rng = None
@@ -898,24 +889,28 @@ class _Chunk:
                 if ns:
                     add(u_app[ns:], tpb[ns:], drive[:, ns:])
                     if self.r_sin:
-                        tps_k = tps[jb] + (self.rnd[:ns] * _full_xi(self, xi, n))[:ns]
+                        tps_k = tps[jb] + (self.rnd * _full_xi(self, xi, n))[:ns]
                     else:
                         tps_k = tps[jb]
                     add(u_app[:ns], tps_k, drive[:, :ns])
                 else:
                     add(u_app, tpb, rows[0])
                 for d_start, d_mid, d_end in node_rows:
+                    if coul_on:
+                        c_th0, c_om0 = c_th.copy(), c_om.copy()
+                        c_dir, c_stuck = coulomb_direction(c_om0, d_start[c_lo:c_hi], c_f)
+                        mul(-c_f, c_dir, vp_c)
                     copyto(v1, om)
-                    stage(d_start, om, c_v[0], a1)
+                    stage(d_start, om, a1)
                     mul(half_h, a1, v2)
                     add(om, v2, v2)
-                    stage(d_mid, v2, c_v[1], a2)
+                    stage(d_mid, v2, a2)
                     mul(half_h, a2, v3)
                     add(om, v3, v3)
-                    stage(d_mid, v3, c_v[2], a3)
+                    stage(d_mid, v3, a3)
                     mul(h, a3, v4)
                     add(om, v4, v4)
-                    stage(d_end, v4, c_v[3], a4)
+                    stage(d_end, v4, a4)
                     # x + (h/6) (((k1 + 2 k2) + 2 k3) + k4), theta and theta' at once
                     mul(2.0, k2, k_sum)
                     add(k1, k_sum, k_sum)
@@ -924,6 +919,10 @@ class _Chunk:
                     add(k_sum, k4, k_sum)
                     mul(sixth_h, k_sum, k_sum)
                     add(x, k_sum, x)
+                    if coul_on:
+                        c_th[...], c_om[...] = resolve_stops(
+                            c_th0, c_om0, c_th, c_om, c_dir, c_stuck, d_mid[c_lo:c_hi], c_f,
+                            c_alpha, c_inv_beta, h)
                 copyto(th_blk[jb + 1], th)
                 if keep_hist:
                     copyto(om_blk[jb + 1], om)

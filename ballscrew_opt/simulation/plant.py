@@ -1,26 +1,32 @@
 """The simulated plants: beta theta'' + alpha theta' + f_c sgn(theta') + L = u + d, many at once.
 
-The plant's own dry friction f_c sgn(theta') (``plant.coulomb_*``, issue 10) is
-simulated as the Coulomb disturbance is, -f_c tanh(theta'/COULOMB_VELOCITY_RAD_S),
-added to ``coulomb_level``; at rest the smoothed friction holds nothing (no
-stiction), which leaves the holding to the controller (the conservative side).
+Dry friction is Coulomb friction with stiction, as friction is (issue 18): a plant
+at rest stays at rest while the net drive u + d - L stays inside the breakaway band
+[-F, F], and slips with -F sgn(theta') otherwise; F is ``coulomb_level`` (the
+plant's own f_c, ``plant.coulomb_*``, plus the "coulomb" disturbance kind's D). The
+stick/slip switch is resolved inside every integration step
+(:func:`coulomb_direction` before it, :func:`resolve_stops` after it), so the
+right-hand side RK4 sees is smooth and only the viscous rate alpha/beta bounds
+the step.
 
 A :class:`PlantSet` holds n plants as arrays of shape (n,): the true beta and
 alpha (inside or outside the controller's box) and one disturbance per plant,
 
-    d_i(t, theta') = constant_i + amplitude_i sin(2 pi freq_i t + phase_i)
-                     + random_i xi_i(k) - coulomb_i tanh(theta' / COULOMB_VELOCITY_RAD_S)
+    d_i(t) = constant_i + amplitude_i sin(2 pi freq_i t + phase_i) + random_i xi_i(k)
 
 where xi_i(k) is uniform in [-1, 1], drawn once per controller sample k (seeded)
-and held over the sample. Each plant set built here gives every plant one kind,
-so |d| <= D whenever the chosen level is <= D.
+and held over the sample, and the dry friction -F_i sgn(theta') with stiction.
+Each plant set built here gives every plant one kind, so |d| <= D whenever the
+chosen level is <= D (a "coulomb" disturbance of level D is friction of F = D:
+at rest it holds any net drive up to D, moving it opposes the motion with D).
 
 Each plant also has its own known-sign constant load L (``constant_load``, input
 units, e.g. gravity on a vertical axis; positive opposes positive motion) in the
 box's [constant_load_min, constant_load_max]: the vertex set takes both ends
 (one value when the interval is degenerate), Monte Carlo draws it uniformly, the
 nominal plant takes the centre. The right-hand side of every simulated plant is
-:func:`acceleration` (with :func:`friction_force`), the one place it is written.
+:func:`acceleration`, the one place it is written, with the friction's direction
+from :func:`coulomb_direction` and its stops from :func:`resolve_stops`.
 """
 
 from __future__ import annotations
@@ -34,12 +40,6 @@ import numpy as np
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.spec import Problem
 
-#: Coulomb friction is -F sgn(theta'), smoothed as -F tanh(theta'/v_s) so RK4 sees
-#: a smooth right-hand side. v_s = 0.1 rad/s (about 1 rpm, 16 encoder counts/s on
-#: the paper's rig) is below any speed of the moves; with beta_min = 6.9e-4 the
-#: smoothed slope F/(v_s beta) ~ 430 1/s keeps RK4 (h ~ 0.45 ms) far inside its
-#: stability region.
-COULOMB_VELOCITY_RAD_S = 0.1
 #: Frequency of the sinusoidal disturbance of the vertex cases: 5 Hz, a few
 #: periods within a move of 0.4-0.7 s.
 VERTEX_SINUSOID_HZ = 5.0
@@ -48,23 +48,20 @@ MONTE_CARLO_FREQUENCY_BAND_HZ = (0.5, 20.0)
 
 DISTURBANCE_KINDS = ("none", "constant", "sinusoid", "random", "coulomb")
 
-
-def friction_force(neg_coulomb, theta_dot, tanh=np.tanh):
-    """The smoothed dry friction as it enters the right-hand side: -F tanh(theta'/v_s).
-
-    ``neg_coulomb`` is -F (input units); operators only (floats or arrays), with
-    ``tanh`` numpy's (also on Python floats, whose math.tanh differs in the last bit).
-    """
-    return neg_coulomb * tanh(theta_dot / COULOMB_VELOCITY_RAD_S)
+#: Below these arguments phi and psi use their Taylor series (the closed forms
+#: cancel catastrophically); the series' first omitted term is then < 1e-16.
+_PHI_SERIES_X = 1e-8
+_PSI_SERIES_X = 1e-3
 
 
 def acceleration(drive, theta_dot, alpha, inv_beta, friction=None):
     """theta'' of the plants: the one right-hand side of the simulator.
 
-    beta theta'' = u + d(t) - L - F tanh(theta'/v_s) - alpha theta', written as
+    beta theta'' = u + d(t) - L - F s - alpha theta', written as
     ``(drive + friction - alpha theta') / beta`` with ``drive = u + d(t) - L`` (the
-    part held or known over an RK4 step) and ``friction`` = :func:`friction_force`
-    (None: no friction term). Operators only: floats or arrays of shape (n,).
+    part held or known over an RK4 step) and ``friction = -F s``, the dry friction
+    in the direction s of :func:`coulomb_direction`, held over the step (None: no
+    friction term). Operators only: floats or arrays of shape (n,).
 
     Parameters
     ----------
@@ -77,6 +74,102 @@ def acceleration(drive, theta_dot, alpha, inv_beta, friction=None):
     if friction is None:
         return (drive - alpha * theta_dot) * inv_beta
     return (drive + friction - alpha * theta_dot) * inv_beta
+
+
+def coulomb_direction(theta_dot, drive, coulomb):
+    """The direction s of the dry friction -F s over the next step, shape (n,).
+
+    Moving: s = sgn(theta'). At rest (theta' exactly 0, where a stop leaves a
+    plant): s = sgn(drive) when |drive| > F (it breaks away), else 0 -- it sticks,
+    the friction balancing the drive. Arrays of shape (n,).
+
+    Returns
+    -------
+    direction : ndarray of -1, 0, 1
+    stuck : ndarray of bool
+        At rest and held by the friction over the step.
+    """
+    moving = np.sign(theta_dot)
+    at_rest = moving == 0
+    breaks = np.abs(drive) > coulomb
+    direction = np.where(at_rest, np.where(breaks, np.sign(drive), 0.0), moving)
+    return direction, at_rest & ~breaks
+
+
+def _phi(x):
+    """(1 - e^-x) / x, 1 at 0 (x >= 0): the velocity factor of a step from rest."""
+    small = x < _PHI_SERIES_X
+    safe = np.where(small, 1.0, x)
+    return np.where(small, 1.0 - 0.5 * x, -np.expm1(-safe) / safe)
+
+
+def _psi(x):
+    """(x - 1 + e^-x) / x^2, 1/2 at 0 (x >= 0): the travel factor of a step from rest."""
+    small = x < _PSI_SERIES_X
+    safe = np.where(small, 1.0, x)
+    series = 0.5 - x / 6.0 + x * x / 24.0 - x * x * x / 120.0
+    return np.where(small, series, (safe + np.expm1(-safe)) / (safe * safe))
+
+
+def stop_time_and_travel(theta_dot, rate, damping_per_s):
+    """When and where theta'' = rate - k theta' brings theta' to 0 (exactly).
+
+    theta'(t) = w_inf + (theta'_0 - w_inf) e^(-k t) with w_inf = rate / k; it
+    reaches 0 at tau = ln(1 - k theta'_0 / rate) / k, having travelled
+    theta'_0 tau phi(k tau) + rate tau^2 psi(k tau) (both continuous at k = 0:
+    tau = -theta'_0 / rate, travel theta'_0 tau / 2). ``rate`` must oppose
+    ``theta_dot`` (the step decelerates). Arrays of shape (m,).
+
+    Returns
+    -------
+    tau : s
+    travel : rad
+    """
+    y = -damping_per_s * theta_dot / rate  # >= 0 when the step decelerates
+    ratio = np.where(np.abs(y) < _PHI_SERIES_X, 1.0 - 0.5 * y,
+                     np.log1p(y) / np.where(y == 0.0, 1.0, y))
+    tau = (-theta_dot / rate) * ratio
+    x = damping_per_s * tau
+    return tau, theta_dot * tau * _phi(x) + rate * tau * tau * _psi(x)
+
+
+def resolve_stops(theta0, omega0, theta1, omega1, direction, stuck, drive, coulomb, alpha,
+                  inv_beta, h):
+    """Correct an RK4 step of the friction plants for sticking and for stopping in it.
+
+    Over the step the friction was -F s with s from :func:`coulomb_direction`.
+    A stuck plant stays where it was (theta' = 0). A plant whose velocity reached
+    0 inside the step (s theta'_1 <= 0) stopped: the stop is located exactly on
+    the step's drive (``drive``, its mid-step value; exact when the drive is
+    constant over the step, as a zero-order-held input with a constant or held
+    random disturbance is), and there it sticks if |drive| <= F, else it slips
+    the other way for the rest of the step (again exactly). Arrays of shape (n,);
+    returns the corrected (theta_1, theta'_1).
+    """
+    theta1 = np.where(stuck, theta0, theta1)
+    omega1 = np.where(stuck, 0.0, omega1)
+    stopped = np.flatnonzero((direction != 0) & (direction * omega1 <= 0.0) & ~stuck)
+    if stopped.size == 0:
+        return theta1, omega1
+    w0, s, f = omega0[stopped], direction[stopped], coulomb[stopped]
+    dr, ib = drive[stopped], inv_beta[stopped]
+    k = np.maximum(alpha[stopped] * ib, 0.0)
+    rate = (dr - f * s) * ib  # theta'' at theta' = 0 while still slipping in s
+    decelerates = rate * s < 0.0
+    safe_rate = np.where(decelerates, rate, -s)
+    tau, travel = stop_time_and_travel(w0, safe_rate, k)
+    # a stop the mid-step drive does not explain (a sinusoid turning inside the
+    # step): the step's end is the stop, the RK4 travel kept
+    tau = np.where(decelerates, np.clip(tau, 0.0, h), h)
+    th_stop = np.where(decelerates, theta0[stopped] + travel, theta1[stopped])
+    # at the stop: stick, or slip the other way for the remaining h - tau
+    s2 = np.where(np.abs(dr) > f, np.sign(dr), 0.0)
+    rate2 = np.where(s2 != 0.0, (dr - f * s2) * ib, 0.0)  # stuck: the friction holds it
+    rest = h - tau
+    x = k * rest
+    theta1[stopped] = th_stop + rate2 * rest * rest * _psi(x)
+    omega1[stopped] = rate2 * rest * _phi(x)
+    return theta1, omega1
 
 
 @dataclass(frozen=True)
@@ -151,30 +244,18 @@ class PlantSet:
     def has_random(self) -> bool:
         return bool(np.any(self.random_amplitude != 0))
 
-    def disturbance(self, t_s: float, theta_dot: np.ndarray, xi: np.ndarray | None) -> np.ndarray:
-        """d(t, theta') of every plant, shape (n,), input units.
-
-        Parameters
-        ----------
-        t_s : float, s
-        theta_dot : ndarray, shape (n,), rad/s
-        xi : ndarray, shape (n,) or None
-            This sample's uniform [-1, 1] draws (None when no plant is random).
-        """
-        return self.time_part(t_s, xi) + self.velocity_part(theta_dot)
-
     def time_part(self, t_s: float, xi: np.ndarray | None) -> np.ndarray:
-        """The part of d that depends on time only (constant, sinusoid, random), shape (n,)."""
+        """The disturbance d(t) of every plant (constant, sinusoid, random), shape (n,).
+
+        The dry friction is not part of it: it depends on the motion and, at rest, on
+        the drive (:func:`coulomb_direction`).
+        """
         d = self.constant + self.sinusoid_amplitude * np.sin(
             2.0 * math.pi * self.sinusoid_frequency_hz * t_s + self.sinusoid_phase_rad
         )
         if xi is not None:
             d = d + self.random_amplitude * xi
         return d
-
-    def velocity_part(self, theta_dot: np.ndarray) -> np.ndarray:
-        """Coulomb friction -F tanh(theta'/v_s), shape (n,) (:func:`friction_force`)."""
-        return friction_force(-self.coulomb_level, theta_dot)
 
     @property
     def has_constant_load(self) -> bool:
@@ -195,7 +276,7 @@ class PlantSet:
             out["seed"] = self.seed
         elif kind == "coulomb":
             out["level"] = float(self.coulomb_level[i])
-            out["smoothing_velocity_rad_s"] = COULOMB_VELOCITY_RAD_S
+            out["model"] = "Coulomb friction with stiction"
         if self.constant_load[i] != 0:
             out["constant_load"] = float(self.constant_load[i])
         return out
@@ -242,8 +323,8 @@ def make_plants(
     """Build a PlantSet from per-plant lists (beta, alpha, disturbance kind and level).
 
     ``friction`` (optional, per plant, input units) is the plant's own dry friction
-    f_c sgn(theta') (issue 10), smoothed as the Coulomb disturbance is: it is added
-    to ``coulomb_level`` (-F tanh(theta'/v_s) opposes the motion). ``constant_load``
+    f_c sgn(theta') (issue 10), simulated with stiction as the Coulomb disturbance
+    is: it is added to ``coulomb_level``. ``constant_load``
     (optional, per plant, input units) is its known constant load L.
     """
     n = len(beta)

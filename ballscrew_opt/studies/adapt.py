@@ -716,11 +716,9 @@ def adapt(
         cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict)
         ids = identify(cons, polys, clamps=[tuple(b[:4]) for b in boxes])
         if separate:  # (beta, alpha, f_c) on each polygon's box, |d| <= D (LPs per plant)
-            from ballscrew_opt.simulation.plant import COULOMB_VELOCITY_RAD_S
-
+            # the simulator's friction is f_c sgn(theta') exactly (stiction, no smoothing)
             ids = [refine_friction(r, counts[:, i], hist.u_applied[:, i], ts, counts_rev,
-                                   pb.disturbance_max, boxes[i][4:6],
-                                   smoothing_velocity_rad_s=COULOMB_VELOCITY_RAD_S)
+                                   pb.disturbance_max, boxes[i][4:6])
                    for i, r in enumerate(ids)]
         consistent[k] = [r.consistent for r in ids]
         polys = [r.polygon if r.consistent else polys[i] for i, r in enumerate(ids)]
