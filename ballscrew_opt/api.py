@@ -95,6 +95,7 @@ def simulate(
     horizon_s: float = 1.5,
     tolerance_rad: float | None = None,
     tolerance_counts: float | None = None,
+    band: str | float | None = None,
     c_per_s: float | None = None,
     reaching_margin: float | None = None,
     boundary_layer_rad_s: float | None = None,
@@ -103,7 +104,7 @@ def simulate(
     gsmc_lambda_per_s: float | None = None,
     saturate: bool = True,
     quantise: bool = False,
-    substeps: int = 2,
+    substeps: int | None = None,
     history_plants: int = 0,
     limit: bool = True,
     progress: Callable[[int, int], None] | None = None,
@@ -125,14 +126,19 @@ def simulate(
     beta, alpha : float, optional
         True plant of the nominal run (default: the box's centre).
     horizon_s : float, s
+    band : str or float, optional
+        Settling band: text with a unit (``"10um"``, ``"5counts"``, ``"0.001rad"``) or
+        a number in rad. Default: ``controller.settle_band_m`` / ``settle_band_rad``,
+        else the larger of 10 encoder counts and 10 um of nut travel.
     tolerance_rad, tolerance_counts : float, optional
-        Settling band in rad, or in encoder counts (default 10 counts).
+        The band in rad or in encoder counts (older spellings of ``band``).
     c_per_s, reaching_margin, boundary_layer_rad_s, plan_margin, smc_gain_kd, gsmc_lambda_per_s
         Override the problem's controller setting (None: the problem's).
     saturate, quantise : bool
         Clip u to the input limits; quantise with the rig's encoder and D/A.
-    substeps : int
-        RK4 steps per controller sample.
+    substeps : int, optional
+        RK4 steps per controller sample. Default: chosen from the plants
+        (:func:`ballscrew_opt.simulation.batch.auto_substeps`).
     history_plants : int, default 0
         Keep the histories (``.result``) of the first this many plants; 0: metrics only,
         in memory bounded whatever the plant count.
@@ -159,6 +165,7 @@ def simulate(
             trajectory=trajectory if not isinstance(trajectory, Path) else str(trajectory),
             plants=plants, n=n, seed=seed, disturbance=disturbance, beta=beta, alpha=alpha,
             horizon_s=horizon_s, tolerance_rad=tolerance_rad, tolerance_counts=tolerance_counts,
+            band=band,
             c_per_s=c_per_s, reaching_margin=reaching_margin,
             boundary_layer_rad_s=boundary_layer_rad_s, plan_margin=plan_margin,
             smc_gain_kd=smc_gain_kd, gsmc_lambda_per_s=gsmc_lambda_per_s, saturate=saturate,
@@ -245,6 +252,8 @@ def adapt(
     quantise: bool = False,
     friction: str = "separate",
     horizon_s: float | None = None,
+    band: str | float | None = None,
+    substeps: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> AdaptReport:
     """K moves back and forth, each planned on the box the earlier logs identified
@@ -274,6 +283,10 @@ def adapt(
         in d (|d| <= D + coulomb_max).
     horizon_s : float, optional
         Simulated time of each move, s (default max(1.5 s, 3 t_f)).
+    band : str or float, optional
+        Settling band (``"10um"``, ``"5counts"``, rad); default the problem's.
+    substeps : int, optional
+        RK4 steps per sample; default chosen from the plants and the prior box.
     progress : callable(done, total), optional
         Called after each move.
 
@@ -313,6 +326,7 @@ def adapt(
                            beta=beta, alpha=alpha) if plants == "nominal"
                  else plant_set(problem, plants, n, seed))
         result = _adapt(problem, batch, moves, chosen, horizon_s=horizon_s, quantise=quantise,
+                        band=band, substeps=substeps,
                         progress=progress, setting_source=source,
                         separate_friction=friction == "separate")
         return adapt_report(problem, result)

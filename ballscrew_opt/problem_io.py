@@ -231,7 +231,7 @@ def problem_from_dict(data: dict[str, Any], source: str | None = None) -> Proble
     controller_defaulted = "controller" not in data
     plan_margin_defaulted = False
     if controller_defaulted:
-        parts["controller"] = default_controller(parts["input"], rig.encoder_counts_per_rev)
+        parts["controller"] = default_controller(parts["input"], rig.encoder_counts_per_rev, lead_m)
         if "feedback_margin" not in data["input"]:
             margin = default_plan_margin(parts["input"])
             parts["input"] = dataclasses.replace(parts["input"], feedback_margin=margin)

@@ -458,6 +458,11 @@ class ControllerSettings:
     boundary_layer_rad_s : float, default 0
         phi: the switching term uses sat(s/phi) instead of sgn(s), rad/s; ``>= 0``
         (0 means sgn, as in the paper).
+    settle_band_m, settle_band_rad : float or None, default None
+        The settling band |theta - r| the closed-loop metrics (arrival, settling)
+        and ``tune`` judge by: nut travel, m (needs the lead), or shaft angle, rad;
+        ``> 0``; at most one of them. None: :func:`default_band_rad`
+        (:meth:`Problem.settling_band_rad`).
     """
 
     SECTION: ClassVar[str] = "controller"
@@ -467,6 +472,8 @@ class ControllerSettings:
     gsmc_lambda_per_s: float | None = None
     reaching_margin: float = 0.0
     boundary_layer_rad_s: float = 0.0
+    settle_band_m: float | None = None
+    settle_band_rad: float | None = None
 
     def __post_init__(self) -> None:
         s = self.SECTION
@@ -480,6 +487,14 @@ class ControllerSettings:
         lam = self.gsmc_lambda_per_s
         if lam is not None and lam <= 0:
             raise SpecError(f"{_key(s, 'gsmc_lambda_per_s')} ({_fmt(lam)}) must be > 0")
+        for name in ("settle_band_m", "settle_band_rad"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise SpecError(f"{_key(s, name)} ({_fmt(value)}) must be > 0")
+        if self.settle_band_m is not None and self.settle_band_rad is not None:
+            raise SpecError(f"give one of {_key(s, 'settle_band_m')} ({_fmt(self.settle_band_m)}) "
+                            f"and {_key(s, 'settle_band_rad')} ({_fmt(self.settle_band_rad)}), "
+                            "not both: they are the same band")
         for name in ("reaching_margin", "boundary_layer_rad_s"):
             value = getattr(self, name)
             if value < 0:
@@ -503,21 +518,39 @@ DEFAULT_REACHING_MARGIN_FRACTION = 0.02
 #: On the paper's rig phi = 30 * 0.0628 = 1.885 rad/s (tuned: 2 rad/s).
 DEFAULT_BAND_COUNTS = 10.0
 DEFAULT_BAND_REV = 0.01
+#: ... but never below this travel of the nut, m, when the lead is known (issue 18):
+#: 10 counts are 0.6 um of travel on a 20-bit encoder and a 10 mm lead, far below
+#: what a ball screw positions to (C5 lead accuracy: +-18 um over 300 mm) and what
+#: a drive's in-position window is set to; 10 um is the usual window of a precision
+#: axis. On the paper's rig (1000 counts, 20 mm lead) the 10 counts are larger.
+DEFAULT_BAND_TRAVEL_M = 10e-6
 #: Planner margin = this fraction of the half-range (0.2 V on +-5 V), used when the
 #: file has neither [controller] nor `input.feedback_margin`: twice eta, so that
 #: the plan plus the reaching margin stays inside the limits.
 DEFAULT_PLAN_MARGIN_FRACTION = 0.04
 
 
-def default_band_rad(encoder_counts_per_rev: float | None = None) -> float:
-    """The position band the default boundary layer is sized for, rad."""
-    if encoder_counts_per_rev is None:
+def default_band_rad(encoder_counts_per_rev: float | None = None,
+                     lead_m: float | None = None) -> float:
+    """The default settling band, rad (also what the default boundary layer is sized for).
+
+    The larger of :data:`DEFAULT_BAND_COUNTS` encoder counts and
+    :data:`DEFAULT_BAND_TRAVEL_M` of nut travel (with the lead, m/rev); with neither
+    an encoder nor a lead, :data:`DEFAULT_BAND_REV` of a revolution.
+    """
+    candidates = []
+    if encoder_counts_per_rev is not None:
+        candidates.append(DEFAULT_BAND_COUNTS * 2.0 * math.pi / encoder_counts_per_rev)
+    if lead_m is not None:
+        candidates.append(DEFAULT_BAND_TRAVEL_M * 2.0 * math.pi / lead_m)
+    if not candidates:
         return DEFAULT_BAND_REV * 2.0 * math.pi
-    return DEFAULT_BAND_COUNTS * 2.0 * math.pi / encoder_counts_per_rev
+    return max(candidates)
 
 
 def default_controller(
-    limits: InputLimits, encoder_counts_per_rev: float | None = None
+    limits: InputLimits, encoder_counts_per_rev: float | None = None,
+    lead_m: float | None = None,
 ) -> ControllerSettings:
     """The controller of a problem file without [controller] (see the DEFAULT_* constants).
 
@@ -525,15 +558,16 @@ def default_controller(
     ----------
     limits : InputLimits
         Sets the scale of the reaching margin (input units).
-    encoder_counts_per_rev : float, optional
-        ``rig.encoder_counts_per_rev``; sets the boundary layer (:func:`default_band_rad`).
+    encoder_counts_per_rev, lead_m : float, optional
+        ``rig.encoder_counts_per_rev`` and the screw lead, m/rev; they set the
+        boundary layer (:func:`default_band_rad`).
     """
     half_range = 0.5 * (limits.u_max - limits.u_min)
     return ControllerSettings(
         c=DEFAULT_C_PER_S,
         sample_time_s=DEFAULT_SAMPLE_TIME_S,
         reaching_margin=DEFAULT_REACHING_MARGIN_FRACTION * half_range,
-        boundary_layer_rad_s=DEFAULT_C_PER_S * default_band_rad(encoder_counts_per_rev),
+        boundary_layer_rad_s=DEFAULT_C_PER_S * default_band_rad(encoder_counts_per_rev, lead_m),
     )
 
 
@@ -783,6 +817,79 @@ class AxisData:
         return (1.0 - tol, 1.0 + tol)
 
 
+#: Units of a settling band written as text (``--band 10um``): key of
+#: :meth:`Problem.settling_band` and how many of the unit make one m, rad or count.
+BAND_UNITS = {"m": ("band_m", 1.0), "mm": ("band_m", 1e3), "um": ("band_m", 1e6),
+              "µm": ("band_m", 1e6), "rad": ("band_rad", 1.0), "mrad": ("band_rad", 1e3),
+              "counts": ("band_counts", 1.0), "count": ("band_counts", 1.0)}
+
+
+def parse_band(text, name: str = "band") -> dict:
+    """``"10um"``, ``"0.02 mm"``, ``"5counts"``, ``"0.001rad"`` (or a number: rad) ->
+    the keyword of :meth:`Problem.settling_band` with its value in m, rad or counts."""
+    if isinstance(text, int | float) and not isinstance(text, bool):
+        return {"band_rad": float(text)}
+    raw = str(text).strip()
+    number = raw.rstrip("abcdefghijklmnopqrstuvwxyzµ ")
+    unit = raw[len(number):].strip().lower()
+    units = ", ".join(BAND_UNITS)
+    try:
+        value = float(number)
+    except ValueError:
+        value = math.nan
+    if unit not in BAND_UNITS or not (math.isfinite(value) and value > 0):
+        raise SpecError(f"`{name}` ({raw!r}) must be a number > 0 with a unit, one of: {units} "
+                        "(e.g. 10um, 5counts, 0.001rad)")
+    key, per_unit = BAND_UNITS[unit]
+    return {key: value / per_unit}
+
+
+@dataclass(frozen=True)
+class SettlingBand:
+    """A settling band |theta - r| <= rad, and the same band in travel and counts.
+
+    Attributes
+    ----------
+    rad : float
+        Shaft angle, rad.
+    lead_m : float or None
+        Screw lead, m/rev (None: no travel equivalent).
+    counts_per_rev : float or None
+        Encoder counts per revolution (None: no counts equivalent).
+    source : str
+        ``default``, ``given`` (a command-line or API override) or the
+        [controller] key it came from.
+    """
+
+    rad: float
+    lead_m: float | None = None
+    counts_per_rev: float | None = None
+    source: str = "default"
+
+    @property
+    def metres(self) -> float | None:
+        """The band as nut travel, m (None without a lead)."""
+        return None if self.lead_m is None else self.rad * self.lead_m / (2.0 * math.pi)
+
+    @property
+    def counts(self) -> float | None:
+        """The band in encoder counts (None without an encoder)."""
+        return None if self.counts_per_rev is None else self.rad * self.counts_per_rev / (
+            2.0 * math.pi)
+
+    def describe(self) -> str:
+        """E.g. ``0.006283 rad (10 counts, 20 um)``: the band in every unit it has."""
+        parts = []
+        if self.counts is not None:
+            parts.append(f"{self.counts:.4g} counts")
+        if self.metres is not None:
+            parts.append(f"{self.metres * 1e6:.4g} um")
+        return f"{self.rad:.4g} rad" + (f" ({', '.join(parts)})" if parts else "")
+
+    def to_dict(self) -> dict:
+        return {"rad": self.rad, "m": self.metres, "counts": self.counts, "source": self.source}
+
+
 @dataclass(frozen=True)
 class Problem:
     """A complete bsopt problem: one TOML file.
@@ -832,6 +939,55 @@ class Problem:
                 raise SpecError(
                     f"`plant.coulomb_max` ({_fmt(c_max)}) must be < {name} ({_fmt(limit)}): "
                     "the drive could never overcome the dry friction")
+
+    @property
+    def lead_m(self) -> float | None:
+        """The screw lead, m/rev: ``axis.lead_m``, else ``rig.lead_m``, else None."""
+        return self.axis.lead_m if self.axis is not None else self.rig.lead_m
+
+    def settling_band(self, band_m: float | None = None, band_rad: float | None = None,
+                      band_counts: float | None = None) -> SettlingBand:
+        """The settling band of the closed-loop metrics, with where it came from.
+
+        At most one override (``band_m`` of nut travel, ``band_rad`` of shaft angle,
+        ``band_counts`` encoder counts: the command line's ``--band``); else
+        ``controller.settle_band_m`` / ``settle_band_rad``; else
+        :func:`default_band_rad` (the larger of 10 counts and 10 um of travel).
+        """
+        given = [(k, v) for k, v in (("band_m", band_m), ("band_rad", band_rad),
+                                     ("band_counts", band_counts)) if v is not None]
+        if len(given) > 1:
+            raise SpecError("give one settling band, not " + " and ".join(k for k, _ in given))
+        lead, counts = self.lead_m, self.rig.encoder_counts_per_rev
+        c = self.controller
+        if given:
+            (key, value), source = given[0], "given"
+        elif c.settle_band_m is not None:
+            key, value, source = "band_m", c.settle_band_m, "controller.settle_band_m"
+        elif c.settle_band_rad is not None:
+            key, value, source = "band_rad", c.settle_band_rad, "controller.settle_band_rad"
+        else:
+            rad = default_band_rad(counts, lead)
+            return SettlingBand(rad, lead, counts, "default")
+        if not (math.isfinite(value) and value > 0):
+            raise SpecError(f"the settling band `{key}` ({_fmt(value)}) must be a finite "
+                            "number > 0")
+        if key == "band_m":
+            if lead is None:
+                raise SpecError(f"a settling band in m ({_fmt(value)}) needs the screw lead: "
+                                "give `axis.lead_m` or `rig.lead_m`, or the band in rad")
+            rad = value * 2.0 * math.pi / lead
+        elif key == "band_counts":
+            if counts is None:
+                raise SpecError(f"a settling band in encoder counts ({_fmt(value)}) needs "
+                                "`rig.encoder_counts_per_rev`; give it in rad or m instead")
+            rad = value * 2.0 * math.pi / counts
+        else:
+            rad = value
+        if not (math.isfinite(rad) and rad > 0):
+            raise SpecError(f"the settling band `{key}` ({_fmt(value)}) gives {_fmt(rad)} rad; "
+                            "it must give a finite band > 0 rad")
+        return SettlingBand(rad, lead, counts, source)
 
     @property
     def plant_source(self) -> str:

@@ -9,9 +9,12 @@ from typing import Annotated
 import typer
 
 from bsopt.common import (
+    BandOption,
     ForceOption,
     JsonOption,
     ProblemArgument,
+    SubstepsOption,
+    band_text,
     print_json,
     read_problem,
     with_progress,
@@ -96,6 +99,8 @@ def adapt(
         float | None, typer.Option(help="Simulated time of each move, s (default: max(1.5 s, "
                                    "3 t_f)).", show_default=False)
     ] = None,
+    band: BandOption = None,
+    substeps: SubstepsOption = None,
     json_output: JsonOption = False,
     plot: Annotated[
         Path | None, typer.Option(help="Figure of the boxes and planned times (png, pdf, svg).")
@@ -152,7 +157,8 @@ def adapt(
     report = with_progress(label, lambda progress: api.adapt(
         problem, moves=moves, plants=plants, n=n, seed=seed, beta=beta, alpha=alpha,
         disturbance=disturbance, setting=chosen, setting_source=setting, quantise=quantise,
-        friction=friction, horizon_s=horizon, progress=progress), total=moves)
+        friction=friction, horizon_s=horizon, band=band, substeps=substeps,
+        progress=progress), total=moves)
     result = report.result
     if report.inconsistent_logs:
         pl = problem.plant
@@ -203,7 +209,7 @@ def adapt(
     s = result.setting
     console.print(f"setting ({setting}): c {s.c_per_s:g} 1/s, eta {s.reaching_margin:g}, phi "
                   f"{s.boundary_layer_rad_s:g} rad/s, plan margin {s.plan_margin:g}; band "
-                  f"{result.tolerance_rad:.4g} rad.", markup=False)
+                  f"{band_text(result.band, result.tolerance_rad)}.", markup=False)
     if plot is not None:
         console.print(f"figure written to {plot}", markup=False)
 

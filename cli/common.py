@@ -21,6 +21,32 @@ ProblemArgument = Annotated[
 JsonOption = Annotated[
     bool, typer.Option("--json", help="Print one JSON object on stdout.", metavar="")
 ]
+# --- the closed-loop options, one spelling for simulate, tune, report, adapt, table1 ---
+BandOption = Annotated[
+    str | None,
+    typer.Option("--band", metavar="BAND", show_default=False,
+                 help="Settling band with a unit: 10um, 0.02mm, 5counts, 0.001rad. Default: "
+                 "controller.settle_band_m / _rad, else the larger of 10 encoder counts and "
+                 "10 um of nut travel."),
+]
+SubstepsOption = Annotated[
+    int | None,
+    typer.Option("--substeps", min=1, show_default=False,
+                 help="RK4 steps per controller sample. Default: chosen from the stiffest "
+                 "plant (at least 2, h alpha/beta <= 0.25)."),
+]
+
+
+def band_text(band: dict | None, rad: float) -> str:
+    """A settling band for a caption: ``0.006283 rad (10 counts, 20 um)``."""
+    if band is None:
+        return f"{rad:.4g} rad"
+    parts = []
+    if band.get("counts") is not None:
+        parts.append(f"{band['counts']:.4g} counts")
+    if band.get("m") is not None:
+        parts.append(f"{band['m'] * 1e6:.4g} um")
+    return f"{band['rad']:.4g} rad" + (f" ({', '.join(parts)})" if parts else "")
 
 
 def read_problem(path: Path | None) -> Problem:

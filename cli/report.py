@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from bsopt.common import ProblemArgument
+from bsopt.common import BandOption, ProblemArgument
 
 SizingOption = Annotated[
     Path | None,
@@ -59,7 +59,7 @@ AdaptOption = Annotated[
 def command_line(problem_path: Path | None, sizing: Path | None, output: Path, force: bool,
                  monte_carlo: int, seed: int, intervals: int, catalogues=(),
                  paper_comparison: bool = False, tune: bool = False,
-                 adapt_moves: int = 0) -> str:
+                 adapt_moves: int = 0, band: str | None = None) -> str:
     """The command that reproduces this report, every option spelled out."""
     words = ["bsopt", "report"]
     if problem_path is not None:
@@ -76,6 +76,8 @@ def command_line(problem_path: Path | None, sizing: Path | None, output: Path, f
         words.append("--tune")
     if adapt_moves:
         words += ["--adapt-moves", str(adapt_moves)]
+    if band is not None:
+        words += ["--band", band]
     if force:
         words.append("--force")
     return shlex.join(words)
@@ -90,7 +92,7 @@ def report(
                            help="Replace a non-empty DIR (atomically, when done).")
     ] = False,
     monte_carlo: Annotated[
-        int, typer.Option("--monte-carlo", help="Monte Carlo plants of the verification.")
+        int, typer.Option("--n", "--monte-carlo", help="Monte Carlo plants of the verification.")
     ] = 1000,
     seed: Annotated[int, typer.Option(help="Seed of the Monte Carlo plants and random d.")] = 0,
     intervals: Annotated[
@@ -100,6 +102,7 @@ def report(
     paper_comparison: PaperOption = False,
     tune: TuneOption = False,
     adapt_moves: AdaptOption = 0,
+    band: BandOption = None,
 ) -> None:
     """Write DIR/report.md, DIR/report.html (self-contained), report.json and the figures."""
     from rich.console import Console
@@ -115,9 +118,9 @@ def report(
     options = ReportOptions(
         monte_carlo=monte_carlo, seed=seed, intervals=intervals,
         command=command_line(problem_path, sizing, output, force, monte_carlo, seed, intervals,
-                             catalogues, paper_comparison, tune, adapt_moves),
+                             catalogues, paper_comparison, tune, adapt_moves, band),
         paper_comparison=paper_comparison, tune=tune, catalogues=catalogues,
-        adapt_moves=adapt_moves,
+        adapt_moves=adapt_moves, band=band,
     )
     check_output_dir(output, force)
     console = Console(stderr=True)

@@ -9,9 +9,12 @@ from typing import Annotated
 import typer
 
 from bsopt.common import (
+    BandOption,
     ForceOption,
     JsonOption,
     ProblemArgument,
+    SubstepsOption,
+    band_text,
     fmt,
     print_json,
     read_problem,
@@ -45,13 +48,11 @@ def _summary_table(report, title: str) -> None:
         ]
         table.add_row(label, *cells, str(row["never"]))
     planned = report.planned_arrival_s
+    runs = f"{summary['n_runs']} run{'s' if summary['n_runs'] != 1 else ''}"
+    band = band_text(report.extra.get("band"), summary["tolerance_rad"])
     table.caption = (
-        f"{summary['n_runs']} run{'s' if summary['n_runs'] != 1 else ''}, tol = "
-        f"{summary['tolerance_rad']:.5g} rad; planned t_f = "
-        f"{fmt(planned, 6)} s"
-        if math.isfinite(planned)
-        else f"{summary['n_runs']} run{'s' if summary['n_runs'] != 1 else ''}, tol = "
-        f"{summary['tolerance_rad']:.5g} rad"
+        f"{runs}, band {band}; planned t_f = {fmt(planned, 6)} s" if math.isfinite(planned)
+        else f"{runs}, band {band}"
     )
     table_console().print(table)
     check = report.extra.get("plan_envelope")
@@ -89,11 +90,14 @@ def simulate(
     beta: Annotated[float | None, typer.Option(help="True beta of the nominal plant.")] = None,
     alpha: Annotated[float | None, typer.Option(help="True alpha of the nominal plant.")] = None,
     horizon: Annotated[float, typer.Option(help="Simulated time, s.")] = 1.5,
+    band: BandOption = None,
     tolerance_counts: Annotated[
-        float | None, typer.Option(help="Arrival tolerance, encoder counts (default: 10).")
+        float | None, typer.Option(hidden=True, help="Settling band, encoder counts (old "
+                                   "spelling of --band Ncounts).")
     ] = None,
     tolerance_rad: Annotated[
-        float | None, typer.Option(help="Arrival tolerance, rad (overrides counts).")
+        float | None, typer.Option(hidden=True, help="Settling band, rad (old spelling of "
+                                   "--band Xrad).")
     ] = None,
     c: Annotated[
         float | None,
@@ -122,7 +126,7 @@ def simulate(
     quantise: Annotated[
         bool, typer.Option(help="Rig encoder counts and D/A bits (from the problem's rig section).")
     ] = False,
-    substeps: Annotated[int, typer.Option(help="RK4 steps per sample.")] = 2,
+    substeps: SubstepsOption = None,
     no_limit: Annotated[
         bool,
         typer.Option("--no-limit", metavar="", help="Run a request whose estimated time or "
@@ -207,15 +211,15 @@ def simulate(
              "tolerance_counts": ("--tolerance-counts", tolerance_counts),
              "counts": ("--tolerance-counts", tolerance_counts)}
     named = {k: flag for k, (flag, value) in flags.items() if value is not None}
-    if tolerance_rad is None:  # the default band is 10 counts, named as the option
-        named["tolerance_counts"] = named["counts"] = "--tolerance-counts"
+    named["band_m"] = named["band_rad"] = named["band_counts"] = named["band"] = "--band"
 
     def simulate_with(progress=None):
         with options_named(named):
             return simulate_problem(
                 problem, controller=controller, trajectory=trajectory, plants=plants, n=n,
                 seed=seed, disturbance=disturbance, beta=beta, alpha=alpha, horizon_s=horizon,
-                tolerance_rad=tolerance_rad, tolerance_counts=tolerance_counts, c_per_s=c,
+                tolerance_rad=tolerance_rad, tolerance_counts=tolerance_counts, band=band,
+                c_per_s=c,
                 reaching_margin=eta, boundary_layer_rad_s=phi, plan_margin=plan_margin,
                 smc_gain_kd=kd, gsmc_lambda_per_s=gsmc_lambda, saturate=saturate,
                 quantise=quantise, substeps=substeps,

@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-from bsopt.common import JsonOption, ProblemArgument, fmt, print_json, read_problem, table_console
+from bsopt.common import (
+    JsonOption,
+    ProblemArgument,
+    SubstepsOption,
+    fmt,
+    print_json,
+    read_problem,
+    table_console,
+)
 
 #: (our row label, index of our row in data["ours"], index of the paper's row or None).
 _PAIRS = (
@@ -16,11 +24,15 @@ _PAIRS = (
 )
 
 
-def table1(problem_path: ProblemArgument = None, json_output: JsonOption = False) -> None:
-    """Reproduce Table 1: closed form, improved GSMC, GSMC and SMC (paper vs ours)."""
+def table1(problem_path: ProblemArgument = None, json_output: JsonOption = False,
+           substeps: SubstepsOption = None) -> None:
+    """Reproduce Table 1: closed form, improved GSMC, GSMC and SMC (paper vs ours).
+
+    The band is the paper's (arrival within one encoder count), not --band.
+    """
     from ballscrew_opt.studies.simulate import table1 as build
 
-    data = build(read_problem(problem_path))
+    data = build(read_problem(problem_path), substeps=substeps)
     if json_output:
         print_json(data)
         return

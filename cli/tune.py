@@ -10,9 +10,11 @@ from typing import Annotated
 import typer
 
 from bsopt.common import (
+    BandOption,
     ForceOption,
     JsonOption,
     ProblemArgument,
+    SubstepsOption,
     print_json,
     read_problem,
     with_progress,
@@ -78,7 +80,8 @@ def _caption(result, problem, unit: str) -> list[str]:
     limits = f"[{problem.input.u_min:g}, {problem.input.u_max:g}] {unit}"
     lines = [
         f"{result.n_plants} {plants}, time-optimal plan, settling band "
-        f"{result.tolerance_rad:.4g} rad, horizon {result.horizon_s:g} s.",
+        f"{result.band.describe() if result.band is not None else result.tolerance_rad}, "
+        f"horizon {result.horizon_s:g} s.",
         f"Admissible: every plant settles and every request lies in {limits}.",
         f"{result.settings_evaluated} settings simulated.",
     ]
@@ -87,8 +90,7 @@ def _caption(result, problem, unit: str) -> list[str]:
     return lines
 
 
-def _check_command(target: str | None, result, tolerance_rad: float | None,
-                   tolerance_counts: float | None, with_setting: bool) -> str:
+def _check_command(target: str | None, result, band: str | None, with_setting: bool) -> str:
     words = ["bsopt", "simulate"] + ([target] if target else [])
     words += ["--plants", "vertices", "--trajectory", "time-optimal"]
     if with_setting:
@@ -97,12 +99,8 @@ def _check_command(target: str | None, result, tolerance_rad: float | None,
                   "--phi", f"{s.boundary_layer_rad_s:g}", "--plan-margin", f"{s.plan_margin:g}"]
     if result.horizon_s != 1.5:
         words += ["--horizon", f"{result.horizon_s:g}"]
-    if result.substeps != 2:
-        words += ["--substeps", str(result.substeps)]
-    if tolerance_rad is not None:
-        words += ["--tolerance-rad", repr(tolerance_rad)]
-    elif tolerance_counts is not None:
-        words += ["--tolerance-counts", f"{tolerance_counts:g}"]
+    if band is not None:  # the written file records the band in [controller]
+        words += ["--band", band]
     return shlex.join(words)
 
 
@@ -114,15 +112,16 @@ def tune(
         typer.Option(help="Simulated time, s. Default: max(1.5 s, 3 t_f), rounded up.",
                      show_default=False),
     ] = None,
+    band: BandOption = None,
     tolerance_counts: Annotated[
-        float | None, typer.Option(help="Settling band, encoder counts (default: 10).",
-                                   show_default=False)
+        float | None, typer.Option(hidden=True, help="Settling band, encoder counts (old "
+                                   "spelling of --band Ncounts).", show_default=False)
     ] = None,
     tolerance_rad: Annotated[
-        float | None, typer.Option(help="Settling band, rad (overrides counts).",
-                                   show_default=False)
+        float | None, typer.Option(hidden=True, help="Settling band, rad (old spelling of "
+                                   "--band Xrad).", show_default=False)
     ] = None,
-    substeps: Annotated[int, typer.Option(help="RK4 steps per controller sample.")] = 2,
+    substeps: SubstepsOption = None,
     json_output: JsonOption = False,
     force: ForceOption = False,
 ) -> None:
@@ -134,7 +133,7 @@ def tune(
     """
     from ballscrew_opt.errors import InfeasibleError, SpecError
     from ballscrew_opt.problem_io import default_problem_path
-    from ballscrew_opt.studies.simulate import default_tolerance_rad
+    from ballscrew_opt.studies.simulate import settling_band
     from ballscrew_opt.studies.tune import tune as run_tune
     from ballscrew_opt.studies.tune import write_tuned_problem
 
@@ -151,12 +150,15 @@ def tune(
         from ballscrew_opt.files import check_new_file
 
         check_new_file(write, "--write", force)  # before any work
-    band = tolerance_rad
-    if band is None:  # 10 counts (1 % of a revolution without an encoder) unless given
-        band = default_tolerance_rad(problem, tolerance_counts)
+    from bsopt.common import options_named
+
+    with options_named({"band_m": "--band", "band_rad": "--band", "band_counts": "--band",
+                        "band": "--band"}):
+        settle = settling_band(problem, band, tolerance_rad, tolerance_counts)
 
     result = with_progress("tuning", lambda progress: run_tune(
-        problem, horizon_s=horizon, tolerance_rad=band, substeps=substeps, progress=progress))
+        problem, horizon_s=horizon, tolerance_rad=settle.rad, substeps=substeps,
+        progress=progress))
 
     written = None
     if write is not None and result.feasible:
@@ -186,14 +188,15 @@ def tune(
                           "  # the plan margin", markup=False)
             if written is not None:
                 console.print(f"written to {written}; check:", markup=False)
-                console.print(_check_command(str(written), result, tolerance_rad,
-                                             tolerance_counts, False),
+                console.print(_check_command(str(written), result, None, False),
                               markup=False, soft_wrap=True)
             else:
                 console.print("check:", markup=False)
                 target = str(problem_path) if problem_path is not None else None
-                console.print(_check_command(target, result, tolerance_rad, tolerance_counts,
-                                             True), markup=False, soft_wrap=True)
+                given = band if band is not None else (
+                    None if settle.source != "given" else f"{settle.rad!r}rad")
+                console.print(_check_command(target, result, given, True), markup=False,
+                              soft_wrap=True)
     if not result.feasible:
         best = result.best
         raise InfeasibleError(

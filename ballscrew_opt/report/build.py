@@ -26,7 +26,6 @@ from ballscrew_opt.problem_io import default_problem_path, load_problem
 from ballscrew_opt.report.registry import REGISTRY
 from ballscrew_opt.report.section import Run
 from ballscrew_opt.report.sections.problem import is_paper_problem
-from ballscrew_opt.simulation.metrics import DEFAULT_TOLERANCE_COUNTS
 
 #: Monte Carlo plants of the committed report (``--monte-carlo``).
 DEFAULT_MONTE_CARLO = 1000
@@ -70,6 +69,9 @@ class ReportOptions:
         K moves of the adaptive section (issue 14: each move re-planned on the box
         the earlier moves identified, :func:`ballscrew_opt.studies.adapt.adapt`);
         0 (default): no adaptive section.
+    band : str or float, optional
+        The settling band of every closed-loop run (``"10um"``, ``"5counts"``, rad);
+        default the problem's (:func:`ballscrew_opt.studies.simulate.settling_band`).
     """
 
     monte_carlo: int = DEFAULT_MONTE_CARLO
@@ -80,6 +82,7 @@ class ReportOptions:
     tune: bool = False
     catalogues: tuple = ()
     adapt_moves: int = 0
+    band: str | float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.monte_carlo, bool) or not (
@@ -166,7 +169,7 @@ def _collect(problem_path: Path | None, sizing_path: Path | None,
     InfeasibleError, SolverError
         The problem cannot be moved, or a solver failed; no report is made.
     """
-    from ballscrew_opt.studies.simulate import default_tolerance_rad
+    from ballscrew_opt.studies.simulate import settling_band
 
     options = options or ReportOptions()
     problem_path = Path(problem_path) if problem_path is not None else default_problem_path()
@@ -178,10 +181,12 @@ def _collect(problem_path: Path | None, sizing_path: Path | None,
     _hooks(run, "prepare")  # every input read and checked before any work
     if problem.rig.encoder_counts_per_rev is None:
         raise SpecError(
-            f"{problem_path}: `rig.encoder_counts_per_rev` is needed by the report (the "
-            f"settling band is {DEFAULT_TOLERANCE_COUNTS:g} encoder counts); add it to [rig]"
+            f"{problem_path}: `rig.encoder_counts_per_rev` is needed by the report (Table 1's "
+            "one-count band, the quantised runs and the identification read encoder "
+            "counts); add it to [rig]"
         )
-    run.tolerance_rad = default_tolerance_rad(problem)
+    run.band = settling_band(problem, options.band)
+    run.tolerance_rad = run.band.rad
     run.names = steps(run)
     run.data["comparison"] = {"paper_problem": paper_problem, "paper_shown": run.with_paper}
 

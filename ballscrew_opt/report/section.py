@@ -25,7 +25,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ballscrew_opt.spec import SettlingBand
 
 #: ``blocks(data, titles)`` of a section.
 Blocks = Callable[[dict, dict], list]
@@ -88,6 +91,7 @@ class Run:
     with_paper: bool
     progress: Callable[[str, int, int], None] | None = None
     tolerance_rad: float = float("nan")
+    band: SettlingBand | None = None
     #: The progress steps of the whole run (set by the builder after ``prepare``).
     names: list[str] = field(default_factory=list)
     #: Parts of the data tree by key (``report.json``), set by the sections.

@@ -57,6 +57,7 @@ Entry points: :func:`simulate` (metrics of every plant, histories of some) and
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 from collections.abc import Callable, Sequence
@@ -98,6 +99,12 @@ MAX_ESTIMATED_BYTES = 2 * 2**30
 #: RK4 is stable on theta'' = -lambda theta' for h lambda < 2.785; a step with
 #: h lambda above this fraction of it for the stiffest plant is refused.
 RK4_STABILITY_LIMIT = 2.5
+#: Substeps when not given (:func:`auto_substeps`): at least this many ...
+DEFAULT_SUBSTEPS = 2
+#: ... and enough that h lambda <= this for the stiffest plant (lambda = |alpha|/beta):
+#: there RK4's factor per step is within 1.0e-5 of e^(-h lambda) (relative), and the
+#: step is 11x inside the stability limit. The paper's rig has T_s lambda = 0.04.
+AUTO_STEP_RATE = 0.25
 #: Cost model of :func:`estimate`, fitted with margin (about x2) to
 #: benchmarks/bench_simulation.py on the benchmark machine: numpy's call overhead
 #: per chunk per sample and per substep, the element work per plant and substep,
@@ -124,8 +131,9 @@ class SimulationOptions:
     ----------
     horizon_s : float
         Simulated time, s (> 0); rounded up to whole samples.
-    substeps : int, default 2
-        RK4 steps per controller sample (>= 1).
+    substeps : int or None, default None
+        RK4 steps per controller sample (>= 1); None chooses them from the plants
+        (:func:`auto_substeps`) when the run starts (:meth:`resolve`).
     encoder_counts_per_rev : float or None
         Quantise the measured position to 2 pi / counts rad (None: exact state).
     dac_bits : float or None
@@ -133,15 +141,23 @@ class SimulationOptions:
     """
 
     horizon_s: float
-    substeps: int = 2
+    substeps: int | None = None
     encoder_counts_per_rev: float | None = None
     dac_bits: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.horizon_s) and self.horizon_s > 0):
             raise SpecError(f"`horizon_s` ({self.horizon_s!r}) must be a finite number > 0 s")
-        if int(self.substeps) != self.substeps or self.substeps < 1:
+        if self.substeps is not None and not (
+                isinstance(self.substeps, int | float) and math.isfinite(self.substeps)
+                and int(self.substeps) == self.substeps and self.substeps >= 1):
             raise SpecError(f"`substeps` ({self.substeps!r}) must be a whole number >= 1")
+
+    def resolve(self, plants: PlantSet, sample_time_s: float) -> SimulationOptions:
+        """These options with the substeps chosen (:func:`auto_substeps`) when None."""
+        if self.substeps is not None:
+            return self
+        return dataclasses.replace(self, substeps=auto_substeps(plants, sample_time_s))
         for key in ("encoder_counts_per_rev", "dac_bits"):
             value = getattr(self, key)
             if value is not None and not (value >= 1 and int(value) == value):
@@ -274,6 +290,23 @@ def estimate(
     return Estimate(seconds, memory, int(n_samples))
 
 
+def substeps_for_rate(rate_per_s: float, sample_time_s: float) -> int:
+    """Substeps that keep h lambda <= AUTO_STEP_RATE, at least DEFAULT_SUBSTEPS."""
+    needed = sample_time_s * rate_per_s / AUTO_STEP_RATE
+    if not math.isfinite(needed):
+        return DEFAULT_SUBSTEPS
+    return max(DEFAULT_SUBSTEPS, int(math.ceil(needed - 1e-12)))
+
+
+def auto_substeps(plants: PlantSet, sample_time_s: float) -> int:
+    """The substeps a run takes when none are given: the rule of :data:`AUTO_STEP_RATE`.
+
+    max(DEFAULT_SUBSTEPS, ceil(T_s lambda_max / AUTO_STEP_RATE)) with lambda_max =
+    max |alpha| / beta over the plants (:func:`stiffest_rate_per_s`).
+    """
+    return substeps_for_rate(stiffest_rate_per_s(plants), sample_time_s)
+
+
 def stiffest_rate_per_s(plants: PlantSet) -> float:
     """Largest |alpha| / beta over the plants, 1/s: the stiffest mode of the right-hand
     side beta theta'' = -alpha theta' + u + d - L - F s (the dry friction's stick/slip
@@ -287,7 +320,7 @@ LIMIT_NAMES = {"n": "n_plants", "horizon": "horizon_s", "substeps": "substeps",
 
 
 def check_request(
-    n_plants: int, horizon_s: float, sample_time_s: float, substeps: int,
+    n_plants: int, horizon_s: float, sample_time_s: float, substeps: int | None,
     history_plants: int = 0, names: dict | None = None,
 ) -> Estimate:
     """Refuse (SpecError) a request whose estimated time or memory is beyond the caps.
@@ -309,6 +342,9 @@ def check_request(
             f"({names['sample_time']}) is {_g(samples)} samples, above the cap of "
             f"{MAX_SAMPLES:.0e}; ask for less"
         )
+    # substeps None (chosen from the plants when the run starts): estimated at the
+    # default here; the run checks again with the plants' own choice
+    substeps = DEFAULT_SUBSTEPS if substeps is None else substeps
     n_samples = SimulationOptions(horizon_s, substeps=substeps).n_samples(sample_time_s)
     est = estimate(n_plants, n_samples, substeps, history_plants)
     request = (
@@ -353,6 +389,7 @@ def check_limits(controller, plants: PlantSet, options: SimulationOptions,
                  history_plants: int = 0, names: dict | None = None) -> Estimate:
     """:func:`check_request` and :func:`check_step` for a ready batch; its estimate."""
     ts = controller.sample_time_s
+    options = options.resolve(plants, ts)
     est = check_request(plants.size, options.horizon_s, ts, options.substeps, history_plants,
                         names)
     check_step(plants, ts, options.substeps, names)
@@ -444,6 +481,7 @@ def simulate(
         raise SpecError(f"chunk_plants ({chunk_plants!r}) must be a whole number >= 1")
     if tolerance_rad is not None and not (math.isfinite(tolerance_rad) and tolerance_rad > 0):
         raise SpecError(f"`tolerance_rad` ({tolerance_rad!r}) must be a finite number > 0")
+    options = options.resolve(plants, controller.sample_time_s)
     if limit:
         check_limits(controller, plants, options, hist_index.size)
     ts = controller.sample_time_s

@@ -23,7 +23,7 @@ sizing table shows:
   (``drive.encoder_counts_per_rev``: simulate's settling band is 10 counts);
 * ``[controller]`` -- the defaults a problem without [controller] gets
   (:func:`ballscrew_opt.spec.default_controller`: c = 30 1/s, 1 ms, eta = 2 % of
-  the torque half-range, phi = c x 10 encoder counts), written out: defaults to
+  the torque half-range, phi = c x the default band), written out: defaults to
   tune with ``bsopt tune FILE --write TUNED.toml``, not a tuned setting.
 
 Only a candidate that passes every check has a rank; a problem for one that
@@ -41,14 +41,16 @@ from ballscrew_opt.sizing.result import SizingResult
 from ballscrew_opt.spec import Problem
 
 
-def _default_controller(u_min: float, u_max: float, encoder_counts_per_rev: float) -> dict:
+def _default_controller(u_min: float, u_max: float, encoder_counts_per_rev: float,
+                        lead_m: float) -> dict:
     """The [controller] a problem file without one gets (spec.default_controller), written out.
 
-    c = 30 1/s, 1 ms, eta = 2 % of the torque half-range, phi = c x 10 encoder counts.
+    c = 30 1/s, 1 ms, eta = 2 % of the torque half-range, phi = c x the default band
+    (the larger of 10 encoder counts and 10 um of nut travel).
     """
     from ballscrew_opt.spec import InputLimits, default_controller
 
-    settings = default_controller(InputLimits(u_min, u_max), encoder_counts_per_rev)
+    settings = default_controller(InputLimits(u_min, u_max), encoder_counts_per_rev, lead_m)
     return {
         "c": settings.c,
         "sample_time_s": settings.sample_time_s,
@@ -135,7 +137,8 @@ def problem_document(result: SizingResult, rank: int = 1, name: str = "rank") ->
             **_load_keys(result, i),
         },
         "input": _input_section(result, i, peak),
-        "controller": _default_controller(-peak, peak, spec.drive.encoder_counts_per_rev),
+        "controller": _default_controller(-peak, peak, spec.drive.encoder_counts_per_rev,
+                                        float(result.candidates["lead_m"][i])),
         "limits": {"velocity_max_rad_s": _number(result, "velocity_limit_rad_s", i)},
         "rig": rig,
     }
@@ -236,7 +239,8 @@ def problem_text(result: SizingResult, rank: int = 1, name: str = "rank") -> str
         "controller.c": "1/s, slope of the sliding line (default)",
         "controller.sample_time_s": "s (default)",
         "controller.reaching_margin": "N m: 2 % of the torque half-range (default)",
-        "controller.boundary_layer_rad_s": "rad/s: c x 10 encoder counts (default)",
+        "controller.boundary_layer_rad_s": "rad/s: c x the default band, the larger of 10 "
+                                           "encoder counts and 10 um (default)",
         "limits.velocity_max_rad_s": "rad/s: "
         + str(result.columns["binding_speed_limit"][i]).replace("_", " ") + " (binding)",
         "rig": "the candidate's data; J and B at the motor shaft",

@@ -135,6 +135,10 @@ class AdaptResult:
     friction : str or None
         ``"separate"``: f_c identified and compensated as its own term; ``"in d"``:
         friction counted in d (|d| <= D + coulomb_max); None: no dry friction.
+    band : dict, optional
+        The settling band (``SettlingBand.to_dict()``: rad, m, counts, source).
+    substeps : int, optional
+        RK4 steps per sample of every simulation of the run.
     """
 
     planned_t_f_s: np.ndarray
@@ -160,6 +164,8 @@ class AdaptResult:
     coulomb_boxes: np.ndarray | None = None
     own_coulomb: np.ndarray | None = None
     friction: str | None = None
+    band: dict | None = None
+    substeps: int | None = None
 
     @property
     def n_moves(self) -> int:
@@ -254,6 +260,8 @@ class AdaptResult:
                     ("coulomb_min", "coulomb_max"), self.coulomb_boxes[0, 0].tolist(),
                     strict=True))),
             "tolerance_rad": self.tolerance_rad,
+            "band": self.band,
+            "substeps": self.substeps,
             "horizon_s": self.horizon_s,
             "fixed_robust_t_f_s": self.fixed_robust_t_f_s,
             "summary": self.summary(),
@@ -570,7 +578,8 @@ def adapt(
     horizon_s: float | None = None,
     tolerance_rad: float | None = None,
     quantise: bool = False,
-    substeps: int = 2,
+    substeps: int | None = None,
+    band=None,
     progress: Callable[[int, int], None] | None = None,
     setting_source: str = "problem",
     later_setting: Setting | None = None,
@@ -595,7 +604,12 @@ def adapt(
     horizon_s : float, optional
         Simulated time of each move, s. Default: max(1.5 s, 3 t_f) of the prior plan.
     tolerance_rad : float, optional
-        Settling band, rad. Default: 10 encoder counts.
+        Settling band, rad (the older spelling of ``band``).
+    band : str or float, optional
+        Settling band with a unit (``"10um"``, ``"5counts"``) or in rad; default the
+        problem's (:func:`ballscrew_opt.studies.simulate.settling_band`).
+    substeps : int, optional
+        RK4 steps per sample; default chosen from the plants (``auto_substeps``).
     quantise : bool
         The controller sees encoder counts and the D/A quantises the input (the
         log is always in encoder counts).
@@ -628,7 +642,7 @@ def adapt(
     -------
     AdaptResult
     """
-    from ballscrew_opt.simulation.metrics import DEFAULT_TOLERANCE_COUNTS, tolerance_from_counts
+    from ballscrew_opt.studies.simulate import settling_band
     from ballscrew_opt.studies.tune import default_horizon_s
 
     if int(moves) != moves or moves < 1:
@@ -637,8 +651,8 @@ def adapt(
     if counts_rev is None:
         raise SpecError("identification reads encoder counts: the problem needs "
                         "`rig.encoder_counts_per_rev`")
-    if tolerance_rad is None:
-        tolerance_rad = tolerance_from_counts(DEFAULT_TOLERANCE_COUNTS, counts_rev)
+    settle_band = settling_band(problem, band, tolerance_rad)
+    tolerance_rad = settle_band.rad
     pb = problem.plant
     prior = (pb.beta_min, pb.beta_max, pb.alpha_min, pb.alpha_max)
     separate = bool(separate_friction and pb.has_coulomb)
@@ -648,13 +662,18 @@ def adapt(
     fixed = robust_t_f_s(problem, prior, margin)
     if horizon_s is None:
         horizon_s = default_horizon_s(robust_t_f_s(problem, prior, 0.0))
+    ts = problem.controller.sample_time_s
+    if substeps is None:  # the stiffer of the true plants and the prior box's corners
+        from ballscrew_opt.simulation.batch import auto_substeps
+        from ballscrew_opt.simulation.plant import vertex_plants
+
+        substeps = max(auto_substeps(plants, ts), auto_substeps(vertex_plants(problem), ts))
     options = SimulationOptions(
         horizon_s, substeps=substeps,
         encoder_counts_per_rev=counts_rev if quantise else None,
         dac_bits=problem.rig.dac_bits if quantise else None,
     )
     n = plants.size
-    ts = problem.controller.sample_time_s
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
     q = 2.0 * math.pi / counts_rev
     d_id = identification_bound(problem)  # D (+ dry friction, as d): the polygon cut
@@ -733,7 +752,8 @@ def adapt(
                        gain_floor=np.array(etas), sample_average=sample_average,
                        coulomb_boxes=coulomb_boxes, own_coulomb=own_c,
                        friction=None if not pb.has_coulomb
-                       else ("separate" if separate else "in d"))
+                       else ("separate" if separate else "in d"),
+                       band=settle_band.to_dict(), substeps=int(options.substeps))
 
 
 def robust_plan(problem: Problem, box, margin: float, direction: float = 1.0) -> Trajectory:

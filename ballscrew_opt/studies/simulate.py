@@ -37,7 +37,6 @@ from ballscrew_opt.simulation.batch import (
 from ballscrew_opt.simulation.metrics import (
     RunMetrics,
     summarise,
-    tolerance_from_counts,
 )
 from ballscrew_opt.simulation.plant import (
     PLANT_SETS,
@@ -133,16 +132,33 @@ def plant_set(problem: Problem, name: str, n: int = 1000, seed: int = 0, **nomin
     raise SpecError(f"`plants` ({name!r}) must be one of: {valid}")
 
 
-def default_tolerance_rad(problem: Problem, counts: float | None = None) -> float:
-    """The settling band, rad: ``counts`` encoder counts, or by default the band the
-    default boundary layer is sized for (:func:`ballscrew_opt.spec.default_band_rad`:
-    10 counts of ``rig.encoder_counts_per_rev``, or 1 % of a revolution without an
-    encoder). Counts given without an encoder: SpecError."""
-    if counts is None:
-        from ballscrew_opt.spec import default_band_rad
+def settling_band(problem: Problem, band=None, tolerance_rad: float | None = None,
+                  tolerance_counts: float | None = None):
+    """The settling band of a closed-loop run (a :class:`~ballscrew_opt.spec.SettlingBand`).
 
-        return default_band_rad(problem.rig.encoder_counts_per_rev)
-    return tolerance_from_counts(counts, problem.rig.encoder_counts_per_rev)
+    ``band`` is text with a unit (``"10um"``, ``"5counts"``, ``"0.001rad"``:
+    :func:`~ballscrew_opt.spec.parse_band`) or a number in rad; ``tolerance_rad`` and
+    ``tolerance_counts`` are the older spellings of the same. None of them: the
+    problem's ``controller.settle_band_m`` / ``settle_band_rad``, else the default
+    (:func:`ballscrew_opt.spec.default_band_rad`: the larger of 10 encoder counts and
+    10 um of nut travel).
+    """
+    from ballscrew_opt.spec import parse_band
+
+    given = {}
+    if band is not None:
+        given.update(parse_band(band))
+    if tolerance_rad is not None:
+        given["band_rad"] = tolerance_rad
+    if tolerance_counts is not None:
+        given["band_counts"] = tolerance_counts
+    return problem.settling_band(**given)
+
+
+def default_tolerance_rad(problem: Problem, counts: float | None = None) -> float:
+    """The settling band, rad: ``counts`` encoder counts, or the problem's band
+    (:func:`settling_band`). Counts given without an encoder: SpecError."""
+    return settling_band(problem, tolerance_counts=counts).rad
 
 
 #: Plants whose histories :func:`run` keeps by default: the most a closed-loop
@@ -285,6 +301,7 @@ def simulate_problem(
     horizon_s: float = 1.5,
     tolerance_rad: float | None = None,
     tolerance_counts: float | None = None,
+    band=None,
     c_per_s: float | None = None,
     reaching_margin: float | None = None,
     boundary_layer_rad_s: float | None = None,
@@ -293,7 +310,7 @@ def simulate_problem(
     gsmc_lambda_per_s: float | None = None,
     saturate: bool = True,
     quantise: bool = False,
-    substeps: int = 2,
+    substeps: int | None = None,
     history_plants: int = 0,
     limit: bool = True,
     limit_names: dict | None = None,
@@ -326,12 +343,8 @@ def simulate_problem(
         encoder_counts_per_rev=problem.rig.encoder_counts_per_rev if quantise else None,
         dac_bits=problem.rig.dac_bits if quantise else None,
     )
-    if tolerance_rad is None:
-        counts = tolerance_counts
-        tolerance_rad = default_tolerance_rad(problem, counts)
-        if not (math.isfinite(tolerance_rad) and tolerance_rad > 0):
-            raise SpecError(f"`tolerance_counts` ({counts or 0:.6g}) gives "
-                            f"{tolerance_rad:.6g} rad; it must give a finite tolerance > 0 rad")
+    settle_band = settling_band(problem, band, tolerance_rad, tolerance_counts)
+    tolerance_rad = settle_band.rad
     reference = None
     label = trajectory if isinstance(trajectory, str) else "given"
     if controller == "improved-gsmc":
@@ -360,9 +373,11 @@ def simulate_problem(
         "plants": plants,
         "plan_margin": plan_margin,
         "plan_envelope": plan_envelope,
+        "band": settle_band.to_dict(),
     }
+    options = options.resolve(batch, law.sample_time_s)
     if limit:
-        check_step(batch, law.sample_time_s, substeps, names)
+        check_step(batch, law.sample_time_s, options.substeps, names)
     history = np.arange(kept) if kept else None
     return run(law, batch, options, tolerance_rad, extra=extra, progress=progress,
                history=history, limit=False)
@@ -384,7 +399,8 @@ TABLE1_TOLERANCE_COUNTS = 1.0
 TABLE1_HORIZON_S = 3.0
 
 
-def table1(problem: Problem, horizon_s: float = TABLE1_HORIZON_S) -> dict:
+def table1(problem: Problem, horizon_s: float = TABLE1_HORIZON_S,
+           substeps: int | None = None) -> dict:
     """The paper's Table 1 beside ours.
 
     Our rows: the closed form, and simulations of the improved GSMC, GSMC and SMC
@@ -403,7 +419,7 @@ def table1(problem: Problem, horizon_s: float = TABLE1_HORIZON_S) -> dict:
     }]
     for rig_like in (False, True):
         options = SimulationOptions(
-            horizon_s,
+            horizon_s, substeps=substeps,
             encoder_counts_per_rev=problem.rig.encoder_counts_per_rev if rig_like else None,
             dac_bits=problem.rig.dac_bits if rig_like else None,
         )
@@ -455,7 +471,7 @@ def compare_plans(
     plants: PlantSet,
     horizon_s: float = 1.5,
     tolerance_rad: float | None = None,
-    substeps: int = 2,
+    substeps: int | None = None,
 ) -> dict:
     """Both plans under one setting on one plant set: per-plan metrics and the verdict.
 
@@ -466,7 +482,7 @@ def compare_plans(
         "sooner_everywhere": bool}``; "sooner" compares settling times plant by
         plant (a plant that never settles counts as +inf).
     """
-    tol = default_tolerance_rad(problem) if tolerance_rad is None else tolerance_rad
+    tol = settling_band(problem, tolerance_rad=tolerance_rad).rad
     options = SimulationOptions(horizon_s, substeps=substeps)
     out: dict = {"t_f": {}}
     for kind in TRAJECTORIES:

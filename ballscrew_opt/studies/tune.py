@@ -45,7 +45,7 @@ from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate_batch
 from ballscrew_opt.simulation.metrics import settling_time_s
 from ballscrew_opt.simulation.plant import PlantSet
-from ballscrew_opt.spec import ControllerSettings, Problem
+from ballscrew_opt.spec import ControllerSettings, Problem, SettlingBand
 from ballscrew_opt.studies.simulate import Setting
 from ballscrew_opt.trajectory import Trajectory
 
@@ -406,6 +406,9 @@ class TuneResult:
     n_plants : int
     horizon_s, tolerance_rad, sample_time_s : float
     substeps : int
+    band : SettlingBand
+        The settling band the settings were judged by (``tolerance_rad`` in rad),
+        written into the tuned file's [controller].
     scales : dict
         The problem's scales the search ranges are relative to.
     search : dict
@@ -428,6 +431,7 @@ class TuneResult:
     scales: dict
     search: dict
     controller_defaulted: bool = False
+    band: SettlingBand | None = None
 
     @property
     def setting(self) -> Setting:
@@ -452,6 +456,12 @@ class TuneResult:
             out["gsmc_lambda_per_s"] = c.gsmc_lambda_per_s
         out["reaching_margin"] = c.reaching_margin
         out["boundary_layer_rad_s"] = c.boundary_layer_rad_s
+        # the band it was tuned for, in travel when the lead is known
+        band = self.band
+        if band is not None and band.metres is not None:
+            out["settle_band_m"] = band.metres
+        elif band is not None:
+            out["settle_band_rad"] = band.rad
         return out
 
     def to_dict(self) -> dict:
@@ -470,6 +480,7 @@ class TuneResult:
             "trajectory": "time-optimal",
             "horizon_s": self.horizon_s,
             "tolerance_rad": self.tolerance_rad,
+            "band": None if self.band is None else self.band.to_dict(),
             "sample_time_s": self.sample_time_s,
             "substeps": self.substeps,
             "scales": self.scales,
@@ -504,7 +515,8 @@ def tune(
     progress: Callable[[int, int], None] | None = None,
     horizon_s: float | None = None,
     tolerance_rad: float | None = None,
-    substeps: int = 2,
+    substeps: int | None = None,
+    band=None,
     refine_steps: Sequence[float] = REFINE_STEPS,
     keep: int = KEEP,
     verify: int = VERIFY,
@@ -530,9 +542,13 @@ def tune(
         Simulated time, s. Default: max(1.5 s, 3 t_f) with t_f of the plan
         without margin (1.5 s is ``bsopt simulate``'s default).
     tolerance_rad : float, optional
-        Settling band, rad. Default: 10 encoder counts (``rig.encoder_counts_per_rev``).
-    substeps : int, default 2
-        RK4 steps per controller sample.
+        Settling band, rad (the older spelling of ``band``).
+    substeps : int, optional
+        RK4 steps per controller sample; default chosen from the plants
+        (:func:`ballscrew_opt.simulation.batch.auto_substeps`).
+    band : str or float, optional
+        Settling band with a unit (``"10um"``, ``"5counts"``) or in rad; default the
+        problem's (:func:`ballscrew_opt.studies.simulate.settling_band`).
     refine_steps : sequence of float
         Lattice step of each refinement, log2 units (coarse grid: 1).
     keep : int
@@ -552,7 +568,7 @@ def tune(
         The problem cannot move even without a plan margin.
     """
     from ballscrew_opt.errors import InfeasibleError, SolverError
-    from ballscrew_opt.studies.simulate import default_tolerance_rad, plan_trajectory, plant_set
+    from ballscrew_opt.studies.simulate import plan_trajectory, plant_set, settling_band
 
     if int(keep) != keep or keep < 1:
         raise SpecError(f"`keep` ({keep!r}) must be a whole number >= 1")
@@ -563,13 +579,8 @@ def tune(
     plants_name = "given"
     if plants is None:
         plants, plants_name = plant_set(problem, "vertices"), "vertices"
-    if tolerance_rad is None:
-        if problem.rig.encoder_counts_per_rev is None:
-            raise SpecError("a settling band of 10 encoder counts needs "
-                            "`rig.encoder_counts_per_rev`; pass `tolerance_rad` instead")
-        tolerance_rad = default_tolerance_rad(problem)
-    elif not (math.isfinite(tolerance_rad) and tolerance_rad > 0):
-        raise SpecError(f"`tolerance_rad` ({tolerance_rad!r}) must be a finite number > 0")
+    settle_band = settling_band(problem, band, tolerance_rad)
+    tolerance_rad = settle_band.rad
 
     scale_plan = plan_trajectory(problem, "time-optimal", 0.0)
     t_f0, v_peak0 = scale_plan.duration_s, scale_plan.peak_velocity_rad_s
@@ -577,7 +588,7 @@ def tune(
     ts = problem.controller.sample_time_s
     if horizon_s is None:
         horizon_s = default_horizon_s(t_f0)
-    options = SimulationOptions(horizon_s, substeps=substeps)
+    options = SimulationOptions(horizon_s, substeps=substeps).resolve(plants, ts)
     lattice = _Lattice(
         bases=(COARSE_PLAN_MARGIN[0] * u_range, COARSE_REACHING_MARGIN[0] * u_range,
                COARSE_BOUNDARY_LAYER[0] * v_peak0, COARSE_SLOPE[0] / t_f0),
@@ -661,7 +672,7 @@ def tune(
         best=best, baseline=baseline, controller=controller, verified=tuple(verified),
         settings_evaluated=evaluated, plants_name=plants_name, n_plants=plants.size,
         horizon_s=float(options.horizon_s), tolerance_rad=float(tolerance_rad),
-        sample_time_s=ts, substeps=substeps,
+        sample_time_s=ts, substeps=options.substeps, band=settle_band,
         scales={"input_range": u_range, "plan_t_f_s": t_f0,
                 "plan_peak_velocity_rad_s": v_peak0, "sample_time_s": ts},
         search={
@@ -719,7 +730,8 @@ def tuned_problem_text(result: TuneResult, source: str | Path) -> str:
         f"Worst settling {best.worst_settling_s:.6g} s on the {result.n_plants} {plants}, "
         f"max |u| requested {best.max_abs_input:.4g}\n"
         f"(time-optimal plan, horizon {result.horizon_s:g} s, settling band "
-        f"{result.tolerance_rad:.4g} rad)."
+        f"{result.band.describe() if result.band is not None else result.tolerance_rad}; "
+        "[controller] records it)."
     )
     comments = {
         "controller": "tuned by bsopt tune",
@@ -727,6 +739,8 @@ def tuned_problem_text(result: TuneResult, source: str | Path) -> str:
         "controller.sample_time_s": "s (the problem's, not tuned)",
         "controller.reaching_margin": "eta, input units",
         "controller.boundary_layer_rad_s": "phi of sat(s/phi), rad/s",
+        "controller.settle_band_m": "m of nut travel: the settling band it was tuned for",
+        "controller.settle_band_rad": "rad: the settling band it was tuned for",
         "input.feedback_margin": "bsopt tune: the plan margin (input kept for feedback)",
     }
     text = dumps_toml(document, header=header, comments=comments)

@@ -35,7 +35,7 @@ from ballscrew_opt.report.text import (
     sig,
 )
 from ballscrew_opt.simulation.batch import SimulationOptions
-from ballscrew_opt.simulation.metrics import DEFAULT_TOLERANCE_COUNTS, summarise
+from ballscrew_opt.simulation.metrics import summarise
 from ballscrew_opt.simulation.plant import (
     VERTEX_SINUSOID_HZ,
     monte_carlo_plants,
@@ -195,7 +195,8 @@ def collect(run: Run) -> None:
     run.state["closed_loop"] = {"batches": batches, "mc_settling": mc_settling}
     run.data["closed_loop"] = {
         "tolerance_rad": run.tolerance_rad,
-        "tolerance_counts": DEFAULT_TOLERANCE_COUNTS,
+        "band": run.band.to_dict(),
+        "band_text": run.band.describe(),
         "horizon_s": run.horizon_s,
         "monte_carlo": options.monte_carlo,
         "seed": options.seed,
@@ -336,7 +337,7 @@ def _runs_blocks(data: dict) -> list[Block]:
     out: list[Block] = [
         Heading(3, title),
         Paragraph(
-            f"{what}; band {loop['tolerance_counts']:g} counts. Worst values over the runs of "
+            f"{what}; band {loop['band_text']}. Worst values over the runs of "
             "each figure. The figures show the tracking error θ − θ_ref (θ_ref = r once the "
             "plan has ended) with the settling band (green), and the input the law requested "
             "(dashed, where it differs) beside the one applied (solid) against the limits "
@@ -371,8 +372,7 @@ def blocks(data: dict, titles: dict) -> list[Block]:
             f"{loop['monte_carlo']} Monte Carlo plants (seed "
             f"{loop['seed']}; β, α uniform in the box, one disturbance kind per plant, level "
             "uniform in [0, D]). Settling = from the last exit from the band "
-            f"|θ − r| ≤ {loop['tolerance_counts']:g} encoder counts "
-            f"({sig(loop['tolerance_rad'], 4)} rad) to the end of the {loop['horizon_s']:g} s "
+            f"|θ − r| ≤ {loop['band_text']} to the end of the {loop['horizon_s']:g} s "
             "horizon; a run outside the band at "
             "the end never settles and counts as the worst. RK4 with a zero-order hold at the "
             "controller's sample time, no quantisation. Computed with "

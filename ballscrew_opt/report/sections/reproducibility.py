@@ -18,7 +18,6 @@ import ballscrew_opt
 from ballscrew_opt.report.document import Block, Code, Paragraph, Table
 from ballscrew_opt.report.section import Run, Section
 from ballscrew_opt.report.text import heading
-from ballscrew_opt.simulation.metrics import DEFAULT_TOLERANCE_COUNTS
 
 #: Packages whose versions the report records.
 RECORDED_PACKAGES = ("numpy", "scipy", "casadi", "cvxpy", "clarabel", "matplotlib")
@@ -79,7 +78,7 @@ def _processor() -> str:
 
 
 def metadata_block(problem_path: Path, sizing_path: Path | None, catalogue_paths,
-                   options, comparison_horizon_s: float) -> dict:
+                   options, comparison_horizon_s: float, band=None) -> dict:
     """Version, inputs' SHA-256, command line, UTC date, software and machine."""
     command = options.command or " ".join(sys.argv)
     inputs = [{"role": "problem", "path": display_path(problem_path),
@@ -109,14 +108,15 @@ def metadata_block(problem_path: Path, sizing_path: Path | None, catalogue_paths
             "paper_comparison": options.paper_comparison,
             "tune": options.tune,
             "adapt_moves": options.adapt_moves,
-            "tolerance_counts": DEFAULT_TOLERANCE_COUNTS,
+            "band": band.to_dict() if band is not None else None,
+            "band_text": band.describe() if band is not None else None,
         },
     }
 
 
 def finish(run: Run) -> None:
     run.data["meta"] = metadata_block(run.problem_path, run.sizing_path, run.catalogues,
-                                      run.options, run.horizon_s)
+                                      run.options, run.horizon_s, run.band)
 
 
 def blocks(data: dict, titles: dict) -> list[Block]:
@@ -133,7 +133,7 @@ def blocks(data: dict, titles: dict) -> list[Block]:
         ("machine", f"{meta['machine']}, {meta['processor']}, {meta['cpu_count']} CPUs"),
         ("options", f"Monte Carlo {opts['monte_carlo']}, seed {opts['seed']}, N = "
                     f"{opts['intervals']}, comparison horizon {opts['comparison_horizon_s']:g} s,"
-                    f" band {opts['tolerance_counts']:g} counts"),
+                    f" band {opts['band_text']}"),
     ]
     inputs = tuple((i["role"], f"`{i['path']}`", f"`{i['sha256']}`") for i in meta["inputs"])
     return [
