@@ -157,14 +157,14 @@ def test_coulomb_friction_opposes_motion_and_sticks_at_rest():
     s, stuck = coulomb_direction(np.array([5.0, -2.0, 0.0, 0.0]),
                                  np.array([-1.0, 1.0, 0.02, -0.05]), f)
     np.testing.assert_array_equal(s, [1.0, -1.0, 0.0, -1.0])
-    np.testing.assert_array_equal(stuck, [False, False, True, False])
+    np.testing.assert_array_equal(stuck, [2])
     # a plant braking to a stop inside a step of 1 ms: theta' = 0.1 rad/s, net
     # deceleration (drive 0.01 + F 0.03) / beta 1e-3 = 40 rad/s^2 stops it after
     # 2.5 ms... in a step of 5 ms, after 0.1 / 40 s = 2.5 ms and 0.1^2 / 80 = 1.25e-4 rad
     # (alpha = 0: uniform deceleration), and it sticks there (|0.01| <= 0.03).
     one = np.ones(1)
     theta, omega = resolve_stops(0.0 * one, 0.1 * one, 1.0 * one, -0.1 * one, one,
-                                 np.zeros(1, bool), -0.01 * one, 0.03 * one, 0.0 * one,
+                                 np.zeros(0, int), -0.01 * one, 0.03 * one, 0.0 * one,
                                  1e3 * one, 5e-3)
     assert theta[0] == pytest.approx(1.25e-4, rel=1e-12) and omega[0] == 0.0
 

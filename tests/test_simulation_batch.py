@@ -169,10 +169,12 @@ def test_a_diverging_run_never_settles_and_reports_inf(problem, tol):
     # (no dry friction on it: a stop resolved exactly inside the step would tame it)
     plants = make_plants([1e-7, p.beta_nominal], [0.02, p.alpha_nominal], ["constant", "none"],
                          [0.03, 0.0])
+    # (2 substeps given: chosen automatically they would be enough, ~800)
     with pytest.raises(SpecError, match="RK4 step"):
-        simulate(law, plants, SimulationOptions(1.0), tol)
+        simulate(law, plants, SimulationOptions(1.0, substeps=2), tol)
     with np.errstate(all="raise"):  # no floating-point warning escapes the simulator
-        run = simulate(law, plants, SimulationOptions(1.0), tol, history="all", limit=False)
+        run = simulate(law, plants, SimulationOptions(1.0, substeps=2), tol, history="all",
+                       limit=False)
     assert math.isnan(run.metrics.settling_time_s[0])
     assert run.metrics.max_abs_u_requested[0] == math.inf
     assert math.isfinite(run.metrics.settling_time_s[1])

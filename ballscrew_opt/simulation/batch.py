@@ -73,6 +73,7 @@ from ballscrew_opt.simulation.plant import (
     acceleration,
     coulomb_direction,
     resolve_stops,
+    rk4_coefficients,
 )
 
 #: Plants per chunk of the batch path. Measured on the 2-core benchmark machine
@@ -773,22 +774,14 @@ class _Chunk:
         n = self.index.size
         big_n, ts, subs = sim.n_samples, sim.ts, opts.substeps
         h = ts / subs
-        half_h, sixth_h = 0.5 * h, h / 6.0
         nodes = 2 * subs + 1
         block = max(1, min(BLOCK_SAMPLES, big_n))
         keep_hist = self.hist_cols.size > 0
         add, sub, mul, div, copyto = np.add, np.subtract, np.multiply, np.divide, np.copyto
-        # z = (spare; theta'; theta): the law reads theta' (z[1]), RK4 moves
-        # x = (theta'; theta) as one array; stage i of RK4 is k[i] = (a_i; v_i).
+        # z = (spare; theta'; theta): the law reads theta' (z[1]) and, with an encoder,
+        # (w; measured theta') as one pair
         z = np.zeros((3, n))
-        x, om, th = z[1:3], z[1], z[2]
-        k_st = np.empty((4, 2, n))
-        k1, k2, k3, k4 = k_st
-        a1, v1 = k1
-        a2, v2 = k2
-        a3, v3 = k3
-        a4, v4 = k4
-        k_sum, k_tmp = np.empty((2, n)), np.empty((2, n))
+        om, th = z[1], z[2]
         # block buffers: row 0 holds the last instant of the previous block
         th_blk = np.empty((block + 1, n))
         th_blk[0] = 0.0
@@ -827,9 +820,19 @@ class _Chunk:
         c_th, c_om = th[c_lo:c_hi], om[c_lo:c_hi]
         alpha, inv_beta = self.alpha, self.inv_beta
 
-        def stage(d, v, a):
-            """a = plant.acceleration(d, v, ...): the one right-hand side."""
-            copyto(a, acceleration(d, v, alpha, inv_beta, vp if coul_on else None))
+        coefficients = rk4_coefficients(alpha, inv_beta, h)
+        w_w, w_0, w_m, w_e = (coefficients[k] for k in ("W_w", "W_0", "W_m", "W_e"))
+        t_w, t_0, t_m, t_e = (coefficients[k] for k in ("T_w", "T_0", "T_m", "T_e"))
+        w_d, t_d = w_0 + w_m + w_e, t_0 + t_m + t_e  # one drive at every node
+        d0_buf, dm_buf, de_buf = np.empty(n), np.empty(n), np.empty(n)
+        t_buf, t_tmp = np.empty(n), np.empty(n)
+
+        def step_drive(d, out):
+            """The step's drive at a node: u + d - L, and the dry friction -F s."""
+            if coul_on:
+                add(d, vp, out)
+            else:
+                copyto(out, d)
 
         # random stream: positions k * n_total + global index, as the original drew them
         rng = None
@@ -938,29 +941,37 @@ class _Chunk:
                         c_th0, c_om0 = c_th.copy(), c_om.copy()
                         c_dir, c_stuck = coulomb_direction(c_om0, d_start[c_lo:c_hi], c_f)
                         mul(-c_f, c_dir, vp_c)
-                    copyto(v1, om)
-                    stage(d_start, om, a1)
-                    mul(half_h, a1, v2)
-                    add(om, v2, v2)
-                    stage(d_mid, v2, a2)
-                    mul(half_h, a2, v3)
-                    add(om, v3, v3)
-                    stage(d_mid, v3, a3)
-                    mul(h, a3, v4)
-                    add(om, v4, v4)
-                    stage(d_end, v4, a4)
-                    # x + (h/6) (((k1 + 2 k2) + 2 k3) + k4), theta and theta' at once
-                    mul(2.0, k2, k_sum)
-                    add(k1, k_sum, k_sum)
-                    mul(2.0, k3, k_tmp)
-                    add(k_sum, k_tmp, k_sum)
-                    add(k_sum, k4, k_sum)
-                    mul(sixth_h, k_sum, k_sum)
-                    add(x, k_sum, x)
-                    if coul_on:
-                        c_th[...], c_om[...] = resolve_stops(
-                            c_th0, c_om0, c_th, c_om, c_dir, c_stuck, d_mid[c_lo:c_hi], c_f,
-                            c_alpha, c_inv_beta, h)
+                    # RK4 of plant.acceleration as its linear map (plant.rk4_coefficients):
+                    # theta first (it needs theta'_0), then theta'
+                    # plants with a held drive: one drive term; the sinusoid plants
+                    # (columns :ns) their three node drives (the same arithmetic per
+                    # plant whatever the chunk holds)
+                    step_drive(d_start, d0_buf)
+                    if ns:
+                        step_drive(d_mid, dm_buf)
+                        step_drive(d_end, de_buf)
+                        ss = slice(0, ns)
+                        mul(t_w[ss], om[ss], t_buf[ss])
+                        for coef, dd in ((t_0, d0_buf), (t_m, dm_buf), (t_e, de_buf)):
+                            mul(coef[ss], dd[ss], t_tmp[ss])
+                            add(t_buf[ss], t_tmp[ss], t_buf[ss])
+                        add(th[ss], t_buf[ss], th[ss])
+                        mul(w_w[ss], om[ss], om[ss])
+                        for coef, dd in ((w_0, d0_buf), (w_m, dm_buf), (w_e, de_buf)):
+                            mul(coef[ss], dd[ss], t_tmp[ss])
+                            add(om[ss], t_tmp[ss], om[ss])
+                    if ns < n:
+                        hs = slice(ns, n)
+                        mul(t_w[hs], om[hs], t_buf[hs])
+                        mul(t_d[hs], d0_buf[hs], t_tmp[hs])
+                        add(t_buf[hs], t_tmp[hs], t_buf[hs])
+                        add(th[hs], t_buf[hs], th[hs])
+                        mul(w_w[hs], om[hs], om[hs])
+                        mul(w_d[hs], d0_buf[hs], t_tmp[hs])
+                        add(om[hs], t_tmp[hs], om[hs])
+                    if coul_on:  # in place on the friction slice
+                        resolve_stops(c_th0, c_om0, c_th, c_om, c_dir, c_stuck,
+                                      d_mid[c_lo:c_hi], c_f, c_alpha, c_inv_beta, h)
                 copyto(th_blk[jb + 1], th)
                 if keep_hist:
                     copyto(om_blk[jb + 1], om)

@@ -76,6 +76,44 @@ def acceleration(drive, theta_dot, alpha, inv_beta, friction=None):
     return (drive + friction - alpha * theta_dot) * inv_beta
 
 
+def rk4_coefficients(alpha, inv_beta, h: float) -> dict:
+    """Classical RK4 of :func:`acceleration` over one step h, as a linear map, per plant.
+
+    With the drive known at the step's start, middle and end (D_0, D_m, D_e: u + d - L
+    - F s, held or sampled) the right-hand side is linear in (theta', D), so RK4's
+    four stages collapse to
+
+        theta'_1 = W_w theta'_0 + W_0 D_0 + W_m D_m + W_e D_e
+        theta_1  = theta_0 + T_w theta'_0 + T_0 D_0 + T_m D_m + T_e D_e,
+
+    the same arithmetic in exact arithmetic. The coefficients are found by running
+    the RK4 stages on :func:`acceleration` with one input at a time set to 1 (so the
+    right-hand side stays written once). Arrays of shape (n,).
+
+    Returns
+    -------
+    dict
+        ``W_w, W_0, W_m, W_e`` (1, s/beta) and ``T_w, T_0, T_m, T_e`` (s, s^2/beta).
+    """
+    alpha = np.asarray(alpha, dtype=float)
+    inv_beta = np.asarray(inv_beta, dtype=float)
+    zero = np.zeros(np.broadcast_shapes(alpha.shape, inv_beta.shape))
+    one = zero + 1.0
+    out = {}
+    for name, (w0, d0, dm, de) in (("w", (one, zero, zero, zero)), ("0", (zero, one, zero, zero)),
+                                   ("m", (zero, zero, one, zero)), ("e", (zero, zero, zero, one))):
+        a1 = acceleration(d0, w0, alpha, inv_beta)
+        v2 = w0 + 0.5 * h * a1
+        a2 = acceleration(dm, v2, alpha, inv_beta)
+        v3 = w0 + 0.5 * h * a2
+        a3 = acceleration(dm, v3, alpha, inv_beta)
+        v4 = w0 + h * a3
+        a4 = acceleration(de, v4, alpha, inv_beta)
+        out["W_" + name] = w0 + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        out["T_" + name] = h / 6.0 * (w0 + 2.0 * v2 + 2.0 * v3 + v4)
+    return out
+
+
 def coulomb_direction(theta_dot, drive, coulomb):
     """The direction s of the dry friction -F s over the next step, shape (n,).
 
@@ -86,14 +124,17 @@ def coulomb_direction(theta_dot, drive, coulomb):
     Returns
     -------
     direction : ndarray of -1, 0, 1
-    stuck : ndarray of bool
-        At rest and held by the friction over the step.
+    stuck : ndarray of int
+        Indices of the plants at rest and held by the friction over the step.
     """
-    moving = np.sign(theta_dot)
-    at_rest = moving == 0
-    breaks = np.abs(drive) > coulomb
-    direction = np.where(at_rest, np.where(breaks, np.sign(drive), 0.0), moving)
-    return direction, at_rest & ~breaks
+    direction = np.sign(theta_dot)
+    rest = np.flatnonzero(direction == 0.0)
+    if rest.size == 0:
+        return direction, rest
+    push = drive[rest]
+    breaks = np.abs(push) > coulomb[rest]
+    direction[rest] = np.where(breaks, np.sign(push), 0.0)
+    return direction, rest[~breaks]
 
 
 def _phi(x):
@@ -137,18 +178,22 @@ def resolve_stops(theta0, omega0, theta1, omega1, direction, stuck, drive, coulo
                   inv_beta, h):
     """Correct an RK4 step of the friction plants for sticking and for stopping in it.
 
-    Over the step the friction was -F s with s from :func:`coulomb_direction`.
-    A stuck plant stays where it was (theta' = 0). A plant whose velocity reached
-    0 inside the step (s theta'_1 <= 0) stopped: the stop is located exactly on
-    the step's drive (``drive``, its mid-step value; exact when the drive is
-    constant over the step, as a zero-order-held input with a constant or held
-    random disturbance is), and there it sticks if |drive| <= F, else it slips
-    the other way for the rest of the step (again exactly). Arrays of shape (n,);
-    returns the corrected (theta_1, theta'_1).
+    Over the step the friction was -F s with s from :func:`coulomb_direction`
+    (``stuck``: its indices of the plants held at rest). A stuck plant stays where
+    it was (theta' = 0). A plant whose velocity reached 0 inside the step
+    (s theta'_1 <= 0) stopped: the stop is located exactly on the step's drive
+    (``drive``, its mid-step value; exact when the drive is constant over the step,
+    as a zero-order-held input with a constant or held random disturbance is), and
+    there it sticks if |drive| <= F, else it slips the other way for the rest of the
+    step (again exactly). Arrays of shape (n,); ``theta1`` and ``omega1`` are
+    corrected in place and returned.
     """
-    theta1 = np.where(stuck, theta0, theta1)
-    omega1 = np.where(stuck, 0.0, omega1)
-    stopped = np.flatnonzero((direction != 0) & (direction * omega1 <= 0.0) & ~stuck)
+    if stuck.size:
+        theta1[stuck] = theta0[stuck]
+        omega1[stuck] = 0.0
+    stopped = np.flatnonzero(direction * omega1 <= 0.0)
+    if stopped.size:
+        stopped = stopped[direction[stopped] != 0.0]
     if stopped.size == 0:
         return theta1, omega1
     w0, s, f = omega0[stopped], direction[stopped], coulomb[stopped]
