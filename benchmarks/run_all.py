@@ -52,7 +52,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-BENCHMARKS = ("bench_simulation", "bench_planning", "bench_sizing", "bench_tune")
+BENCHMARKS = ("bench_simulation", "bench_planning", "bench_sizing", "bench_tune",
+              "bench_lean_loop")
 DEFAULT_OUTPUT = ROOT / "benchmarks" / "results.json"
 #: A 1-minute load average above this share of the cores at the start means the
 #: machine is busy: the run says so (the acceptance asks for an idle machine).
@@ -127,6 +128,12 @@ ACCEPTANCE = (
     Target("solve_exact_cli_s",
            "`bsopt solve -m exact`, wall (fresh process)", "bench_simulation",
            (("startup", "solve_exact_s"),), 0.35, "s", 0.13799022900002456),
+    # issue 18: bsopt's closed loop against a lean numpy RK4 + ZOH loop, same run
+    Target("closed_loop_over_lean_loop",
+           "closed loop, 10,000 plants x 1.2 s, over the lean reference loop (issue 18)",
+           "bench_lean_loop", (("ratio",),), 3.0, "ratio", None, acceptance=False,
+           detail={"bsopt_min_s": (("bsopt_min_s",), None),
+                   "lean_min_s": (("lean_min_s",), None)}),
 )
 
 #: Issue 13's baselines: the code of commit 6cb4841, timed beside the code of 3a44c4a
