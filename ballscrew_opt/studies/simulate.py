@@ -376,7 +376,8 @@ def simulate_problem(
         "band": settle_band.to_dict(),
     }
     options = options.resolve(batch, law.sample_time_s)
-    if limit:
+    if limit:  # again with the substeps the plants chose, then the step's stability
+        check_request(n_plants, horizon_s, law.sample_time_s, options.substeps, kept, names)
         check_step(batch, law.sample_time_s, options.substeps, names)
     history = np.arange(kept) if kept else None
     return run(law, batch, options, tolerance_rad, extra=extra, progress=progress,
