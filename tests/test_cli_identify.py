@@ -169,3 +169,75 @@ def test_friction_above_its_bound_warns_and_keeps_the_prior(tmp_path):
     data = json.loads(result.stdout)
     assert data["consistent"] is False and data["box"] == data["prior"]
     assert "f_c in [0.01, 0.02]" in result.stderr and "prior box is kept" in result.stderr
+
+
+def _fine_encoder_problem(tmp_path, counts: int):
+    text = (ROOT / "problems" / "choi_son_experiment.toml").read_text()
+    old = "encoder_counts_per_rev = 1000 "
+    assert text.count(old) == 1
+    path = tmp_path / f"rig_{counts}.toml"
+    path.write_text(text.replace(old, f"encoder_counts_per_rev = {counts} "))
+    return str(path)
+
+
+@pytest.mark.parametrize("counts", [2 ** 20, 2 ** 23])
+def test_fine_encoder_log_round_trips(tmp_path, counts):
+    # issue 18: the header was written with %g, 2**20 as 1.04858e+06, and identify refused
+    # every log of an encoder with >= 1e6 counts/rev ("(1.04858e+06) is not the problem's
+    # (1.04858e+06)"). It is now written exactly (a whole number) and read back equal.
+    problem = _fine_encoder_problem(tmp_path, counts)
+    path = tmp_path / "move.csv"
+    result = runner.invoke(app, ["simulate", problem, *TUNED, "--beta", str(TRUE[0]),
+                                 "--alpha", str(TRUE[1]), "--disturbance", "constant",
+                                 "--log", str(path)])
+    assert result.exit_code == 0, result.stderr
+    assert f"# encoder_counts_per_rev = {counts}\n" in path.read_text()
+    result = runner.invoke(app, ["identify", problem, str(path), "--json"])
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(result.stdout)
+    box = data["box"]
+    assert data["consistent"] is True and data["warnings"] == []
+    assert box["beta_min"] <= TRUE[0] <= box["beta_max"]
+    assert box["alpha_min"] <= TRUE[1] <= box["alpha_max"]
+    # a finer encoder narrows at least as much as the rig's 1000 counts (> 90 % here)
+    assert data["narrowed_percent"]["beta"] > 90 and data["narrowed_percent"]["alpha"] > 90
+    # and against a problem with another encoder the message names both exactly
+    other = _fine_encoder_problem(tmp_path, counts + 1)
+    wrong = runner.invoke(app, ["identify", other, str(path)])
+    assert wrong.exit_code == 2
+    assert f"({counts}) is not the problem's `rig.encoder_counts_per_rev` ({counts + 1})" \
+        in wrong.stderr
+
+
+def test_log_with_a_rounded_legacy_encoder_header_is_still_read(tmp_path):
+    # a log written before the fix (%g: 1.04858e+06) is read against a problem whose encoder
+    # it is, rounded to 6 digits, with a warning; without the problem's encoder it is
+    # refused (the header alone does not say which encoder it was)
+    counts = 2 ** 20
+    problem = _fine_encoder_problem(tmp_path, counts)
+    path = tmp_path / "move.csv"
+    result = runner.invoke(app, ["simulate", problem, *TUNED, "--beta", str(TRUE[0]),
+                                 "--alpha", str(TRUE[1]), "--log", str(path)])
+    assert result.exit_code == 0, result.stderr
+    legacy = tmp_path / "legacy.csv"
+    legacy.write_text(path.read_text().replace(f"encoder_counts_per_rev = {counts}",
+                                               "encoder_counts_per_rev = 1.04858e+06"))
+    result = runner.invoke(app, ["identify", problem, str(legacy), "--json"])
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert data["consistent"] is True
+    assert any("rounded to 6 digits" in w for w in data["warnings"])
+    assert data["box"]["beta_min"] <= TRUE[0] <= data["box"]["beta_max"]
+    # another encoder that rounds differently is still refused
+    other = _fine_encoder_problem(tmp_path, 2 ** 23)
+    wrong = runner.invoke(app, ["identify", other, str(legacy)])
+    assert wrong.exit_code == 2 and "is not the problem's" in wrong.stderr
+    bare = tmp_path / "no_encoder.toml"
+    bare.write_text("\n".join(line for line in (ROOT / "problems" / "choi_son_experiment.toml")
+                              .read_text().splitlines()
+                              if not line.startswith("encoder_counts_per_rev")) + "\n")
+    refused = runner.invoke(app, ["identify", str(bare), str(legacy)])
+    assert refused.exit_code == 2 and "may be rounded to 6 digits" in refused.stderr
+    exact = runner.invoke(app, ["identify", str(bare), str(path), "--json"])  # the new header
+    assert exact.exit_code == 0, exact.stderr
+    assert json.loads(exact.stdout)["consistent"] is True

@@ -12,8 +12,9 @@ A log has one row per controller sample k = 0 ... N-1, with the columns
 Comment lines (``#``) before the column names hold ``key = value`` pairs:
 ``problem_digest`` (:func:`ballscrew_opt.problem_io.problem_digest` of the problem
 the move ran on), ``sample_time_s``, ``encoder_counts_per_rev`` and ``plant``
-(which plant moved, free text). :func:`read_log` checks a log against a problem
-and refuses a malformed one with one line naming the row and the rule.
+(which plant moved, free text). Numbers are written exactly (``repr``; the
+encoder's counts as a whole number). :func:`read_log` checks a log against a
+problem and refuses a malformed one with one line naming the row and the rule.
 """
 
 from __future__ import annotations
@@ -106,7 +107,7 @@ def log_text(log: MoveLog) -> str:
     if log.problem_digest is not None:
         lines.append(f"# problem_digest = {log.problem_digest}")
     lines.append(f"# sample_time_s = {log.sample_time_s!r}")
-    lines.append(f"# encoder_counts_per_rev = {log.encoder_counts_per_rev:g}")
+    lines.append(f"# encoder_counts_per_rev = {exact_number(log.encoder_counts_per_rev)}")
     if log.plant is not None:
         lines.append(f"# plant = {' '.join(str(log.plant).split())}")
     lines.append(",".join(LOG_COLUMNS))
@@ -114,6 +115,15 @@ def log_text(log: MoveLog) -> str:
                        log.input_applied.tolist(), strict=True):
         lines.append(f"{t!r},{int(c)},{u!r}")
     return "\n".join(lines) + "\n"
+
+
+def exact_number(value: float) -> str:
+    """``value`` written so that ``float()`` reads it back exactly: a whole number
+    as its digits (2**20 -> ``1048576``), any other by ``repr``."""
+    value = float(value)
+    if value.is_integer() and abs(value) < 2.0 ** 53:
+        return str(int(value))
+    return repr(value)
 
 
 def write_log(log: MoveLog, path: str | Path, force: bool = False,
@@ -218,17 +228,34 @@ def read_log(path: str | Path, problem: Problem) -> MoveLog:
             raise SpecError(f"{file}: header `sample_time_s` ({ts_log!r}) is not the problem's "
                             f"`controller.sample_time_s` ({ts!r})")
     counts_rev = problem.rig.encoder_counts_per_rev
+    warnings: list[str] = []
     if "encoder_counts_per_rev" in header:
+        enc_text = header["encoder_counts_per_rev"]
         try:
-            enc_log = float(header["encoder_counts_per_rev"])
+            enc_log = float(enc_text)
         except ValueError:
             raise SpecError(f"{file}: header `encoder_counts_per_rev` "
-                            f"({header['encoder_counts_per_rev']!r}) is not a number") from None
+                            f"({enc_text!r}) is not a number") from None
+        # bsopt before issue 18 wrote the header with %g (6 significant digits):
+        # 2**20 counts as 1.04858e+06. Such a header matches the problem's encoder
+        # when it is the problem's value written that way.
+        legacy = "e" in enc_text.lower() and math.isfinite(enc_log) and abs(enc_log) >= 1e6
         if counts_rev is not None and enc_log != counts_rev:
-            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_log:g}) is not the "
-                            f"problem's `rig.encoder_counts_per_rev` ({counts_rev:g})")
+            if legacy and enc_text == f"{counts_rev:g}":
+                warnings.append(f"{file}: header `encoder_counts_per_rev` ({enc_text}) is "
+                                f"rounded to 6 digits (an older bsopt); it is the problem's "
+                                f"{exact_number(counts_rev)} so rounded, which is used")
+                enc_log = float(counts_rev)
+            else:
+                raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_text}) is not "
+                                f"the problem's `rig.encoder_counts_per_rev` "
+                                f"({exact_number(counts_rev)})")
         if not (math.isfinite(enc_log) and enc_log >= 1):
-            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_log:g}) must be >= 1")
+            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_text}) must be >= 1")
+        if counts_rev is None and legacy:
+            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_text}) may be "
+                            "rounded to 6 digits (an older bsopt wrote it so): write it as a "
+                            "whole number, or give `rig.encoder_counts_per_rev` in the problem")
         counts_rev = enc_log
     if counts_rev is None:
         raise SpecError(f"{file}: the encoder resolution is unknown: give "
@@ -268,7 +295,6 @@ def read_log(path: str | Path, problem: Problem) -> MoveLog:
         raise SpecError(f"{where(k)}: `position_counts` ({counts[k]:g}) is farther than any "
                         f"plant of the box moves from rest by t = {t[k]:.6g} s (at most "
                         f"{np.floor(reach[k] + 1e-9):g} counts): the log does not start at rest")
-    warnings: list[str] = []
     digest = header.get("problem_digest")
     own = problem_digest(problem)
     if digest is not None and digest != own:
