@@ -55,9 +55,10 @@ def identify(
 
     With dry friction (plant.coulomb_max > 0) the box is (beta, alpha, f_c):
     the friction f_c sgn(theta') is a third unknown, d alone is bounded by D.
-    Guaranteed: the true plant is never excluded when |d| <= D, the encoder
-    floors to whole counts and the input is held per sample. An empty set means
-    the log breaks these assumptions: the prior box is kept.
+    Guaranteed: the true plant is never excluded when |d| <= D, the move starts
+    at rest (anywhere inside an encoder count), the encoder floors to whole
+    counts and the input is held per sample. An empty set means the log breaks
+    these assumptions: the prior box is kept.
     """
     from ballscrew_opt.errors import SpecError
     from ballscrew_opt.identification.log import (

@@ -10,6 +10,7 @@ import pytest
 from ballscrew_opt.control.sliding import ImprovedGSMC
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.identification.bounds import (
+    START_ON_EDGE,
     Polygon,
     clip_polygon,
     identify,
@@ -60,14 +61,15 @@ def _inside(box, beta, alpha):
 def test_hand_worked_constant_input_no_friction():
     # beta theta'' = u with u = 1 held, beta = 0.5, alpha fixed at 0, D = 0: theta = t^2.
     # T_s = 0.1 s, q = 0.001 rad: counts 0, 10, 40, 90 at t = 0, 0.1, 0.2, 0.3.
-    # From rest at t = 0.3: U2 = u t^2 / 2 = 0.045, theta in [0.090, 0.091], so
-    # 0.090 beta <= 0.045 and 0.091 beta >= 0.045: beta in [0.045/0.091, 0.5]
-    # (t = 0.1, 0.2 and the 1-sample windows give looser bounds, worked out in the notes:
-    # beta >= 0.4545, >= 0.4878; window beta in [0.4545, 0.5556]).
+    # A start on a count edge (START_ON_EDGE): at t = 0.3, U2 = u t^2 / 2 = 0.045, theta in
+    # [0.090, 0.091], so 0.090 beta <= 0.045 and 0.091 beta >= 0.045: beta in
+    # [0.045/0.091, 0.5] (t = 0.1, 0.2 and the 1-sample windows give looser bounds, worked
+    # out in the notes: beta >= 0.4545, >= 0.4878; window beta in [0.4545, 0.5556]).
     counts = np.array([0.0, 10.0, 40.0, 90.0])
     u = np.ones(4)
     prior = {"beta_min": 0.1, "beta_max": 1.0, "alpha_min": 0.0, "alpha_max": 0.0}
-    cons = move_constraints(counts, u, 0.1, 2.0 * math.pi / 0.001, 0.0, prior, windows=(1,))
+    edge = {"windows": (1,), "start_offset_counts": START_ON_EDGE}
+    cons = move_constraints(counts, u, 0.1, 2.0 * math.pi / 0.001, 0.0, prior, **edge)
     result = identify(cons, [Polygon.from_box(0.1, 1.0, 0.0, 0.0)])[0]
     assert result.consistent
     # 1e-7: the float margin (1e-9 relative) and the box widening (1e-9 of the width)
@@ -75,10 +77,28 @@ def test_hand_worked_constant_input_no_friction():
     assert result.box[1] == pytest.approx(0.5, rel=1e-7)
     assert result.box[0] <= 0.5 <= result.box[1]
     # a disturbance bound widens it: D = 0.01 adds D t^2 / 2 = 4.5e-4 at t = 0.3
-    cons = move_constraints(counts, u, 0.1, 2.0 * math.pi / 0.001, 0.01, prior, windows=(1,))
+    cons = move_constraints(counts, u, 0.1, 2.0 * math.pi / 0.001, 0.01, prior, **edge)
     wider = identify(cons, [Polygon.from_box(0.1, 1.0, 0.0, 0.0)])[0]
     assert wider.box[1] == pytest.approx((0.045 + 4.5e-4) / 0.090, rel=1e-7)
     assert wider.box[0] == pytest.approx((0.045 - 4.5e-4) / 0.091, rel=1e-7)
+    # The default: the start anywhere inside its count (theta(0) = q s, s in [0, 1), the
+    # counts floored from the count grid). theta(t) - theta(0) then lies in [q (n - 1),
+    # q (n + 1)): at t = 0.3, [0.089, 0.091], so beta in [0.045/0.091, 0.045/0.089] (t = 0.1,
+    # 0.2: <= 0.5556, <= 0.5128; the window is unchanged, the offset cancels in it).
+    cons = move_constraints(counts, u, 0.1, 2.0 * math.pi / 0.001, 0.0, prior, windows=(1,))
+    anywhere = identify(cons, [Polygon.from_box(0.1, 1.0, 0.0, 0.0)])[0]
+    assert anywhere.box[0] == pytest.approx(0.045 / 0.091, rel=1e-7)
+    assert anywhere.box[1] == pytest.approx(0.045 / 0.089, rel=1e-7)
+    # the same axis started 0.7 count in: theta_abs = q (0.7 + 1000 t^2), counts 0, 10, 40, 90
+    # again (floor(0.7 + 10) - floor(0.7) = 10 ...), and its true beta is inside
+    t = 0.1 * np.arange(4)
+    assert np.array_equal(np.floor(0.7 + t ** 2 / 0.001) - np.floor(0.7), counts)
+    assert anywhere.box[0] <= 0.5 <= anywhere.box[1]
+    # absolute counts (row 0 not 0) give the same inequalities
+    shifted = move_constraints(counts + 12345.0, u, 0.1, 2.0 * math.pi / 0.001, 0.0, prior,
+                               windows=(1,))
+    assert np.array_equal(shifted.b_vector, cons.b_vector)
+    assert np.array_equal(shifted.a_matrix, cons.a_matrix)
 
 
 def test_clipping_polygon_by_hand():

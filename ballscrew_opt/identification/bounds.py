@@ -5,8 +5,8 @@ bounded measurable function: friction, a sinusoid, noise, an adversary) and L
 in [L_min, L_max] a known-sign constant load (gravity; 0 on a horizontal axis):
 a known term, whose centre is subtracted from the input's double integral and
 whose half-width counts like D. A move
-that starts from rest (theta(0) = theta'(0) = 0) integrated twice gives, at
-every sample instant t_k,
+that starts from rest (theta'(0) = 0; theta measured from its start, theta(0) = 0)
+integrated twice gives, at every sample instant t_k,
 
     beta theta(t_k) + alpha Theta(t_k) = U2(t_k) + D2(t_k),   |D2(t_k)| <= D t_k^2 / 2
 
@@ -16,23 +16,34 @@ of d. What the log gives, and the error bound of each term:
 * u is held over each sample (zero-order hold) at the logged value, so U2 is
   exact: U2_{k+1} = U2_k + T_s U1_k + T_s^2 u_k / 2, U1_{k+1} = U1_k + T_s u_k.
   An optional ``input_error_bound`` e (the D/A's accuracy) adds e t^2 / 2.
-* the encoder floors theta to whole counts of q = 2 pi / counts_per_rev rad, so
-  theta(t_k) lies in [p_k, p_k + q] with p_k = q counts_k;
+* the encoder floors the absolute position to whole counts of
+  q = 2 pi / counts_per_rev rad, and the start lies at an unknown point of its
+  count: theta_abs(0) = q (c_0 + s), s in [0, 1). The logged count relative to
+  the start is n_k = floor(s + theta(t_k) / q), so theta(t_k) = q (n_k - s + r_k)
+  with r_k in [0, 1): theta(t_k) lies in [p_k - q, p_k + q) with p_k = q n_k
+  (two-sided: [p_k, p_k + q) only for a start on a count edge, s = 0; any
+  narrower [s_lo, s_hi] known for s gives [p_k - s_hi q, p_k + (1 - s_lo) q],
+  ``start_offset_counts``);
 * Theta(t_k) is the trapezoid sum T_k of p plus an error in
-  [-E_k, q t_k + E_k]: the quantisation adds [0, q t_k], and the trapezoid rule
-  errs by at most T_s^3 / 12 max|theta''| per sample (Peano kernel; theta' is
-  absolutely continuous). |theta''| <= (|u_k| + e + D + alpha_max V) / beta_min
-  on sample k, with V = (max|u| + e + D) min(t_end / beta_min, 1 / alpha_min)
-  a bound on |theta'| of every plant of the prior box from rest.
+  [-s_hi q t_k - E_k, (1 - s_lo) q t_k + E_k]: the quantisation and the offset
+  add q t_k (r - s) averaged, and the trapezoid rule errs by at most
+  T_s^3 / 12 max|theta''| per sample (Peano kernel; theta' is absolutely
+  continuous). |theta''| <= (|u_k| + e + D + alpha_max V) / beta_min on
+  sample k, with V = (max|u| + e + D) min(t_end / beta_min, 1 / alpha_min) a
+  bound on |theta'| of every plant of the prior box from rest.
 
 Since beta > 0 and alpha >= 0, each sample gives two linear inequalities in
-(beta, alpha) (:func:`move_constraints`):
+(beta, alpha) (:func:`move_constraints`; s unknown, s_lo = 0, s_hi = 1):
 
-    beta p_k       + alpha (T_k - E_k)          <= U2_k + W_k + F_k
+    beta (p_k - q) + alpha (T_k - q t_k - E_k)  <= U2_k + W_k + F_k
     beta (p_k + q) + alpha (T_k + q t_k + E_k)  >= U2_k - W_k - F_k
 
 with W_k = (D + e) t_k^2 / 2 and F_k a floating-point margin (FLOAT_MARGIN_REL
-of the magnitudes of the terms). The set of plants consistent with the log is a
+of the magnitudes of the terms). The offset s is common to every row; taking
+it per row as above loses little (measured: splitting s into 64 pieces and
+taking the hull of their sets narrows the README's log by 98.37 % instead of
+98.34 % in beta, the same in alpha). The windowed family (second differences)
+does not depend on s at all. The set of plants consistent with the log is a
 convex polygon: the prior box cut by these half-planes (:func:`clip_polygon`,
 exact up to rounding), whose bounding box is widened by BOX_MARGIN_REL of the
 prior box's widths. :func:`lp_box` computes the same box from four small LPs
@@ -139,6 +150,11 @@ class MoveConstraints:
 #: per half-width each window steps by (stride = max(1, half-width // WINDOW_STEP)).
 WINDOW_SAMPLES = (8, 16, 32, 64, 128, 256)
 WINDOW_STEP = 4
+#: Where inside its encoder count a move starts, as fractions (s_lo, s_hi) of a
+#: count: anywhere (the default of every identification; issue 18). (0, 0) is a
+#: start exactly on a count edge.
+START_ANYWHERE = (0.0, 1.0)
+START_ON_EDGE = (0.0, 0.0)
 #: The inequalities from rest are taken every this many samples at most
 #: (dropping an inequality only enlarges the set, so it stays guaranteed).
 MAX_REST_ROWS = 512
@@ -148,7 +164,7 @@ def move_constraints(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: PlantBox | dict, input_error_bound: float = 0.0,
     from_rest: bool = True, windows: tuple[int, ...] = WINDOW_SAMPLES,
-    constant_load=(0.0, 0.0),
+    constant_load=(0.0, 0.0), start_offset_counts=START_ANYWHERE, start_speed_max: float = 0.0,
 ) -> MoveConstraints:
     """The inequalities a logged move gives in (beta, alpha), for n plants at once.
 
@@ -164,8 +180,9 @@ def move_constraints(
     Parameters
     ----------
     position_counts : array_like, shape (N,) or (N, n)
-        Encoder count at t_k = k T_s (floor of theta / q), relative to the start
-        (row 0 is 0).
+        Encoder count at t_k = k T_s (the counting encoder's floor of the
+        absolute position over q). Only differences from row 0 are used (a log
+        relative to its start has row 0 = 0; absolute counts may be given).
     input_applied : array_like, shape (N,) or (N, n), input units
         Input held over [t_k, t_k + T_s).
     sample_time_s : float
@@ -191,17 +208,35 @@ def move_constraints(
         plant is beta theta'' + alpha theta' + L = u + d. A known term, not noise:
         integrated twice it is L t^2 / 2 (from rest) and L w^2 (a window), so the
         centre L_hat comes off the right side and only the half-width widens it.
+    start_offset_counts : (float, float), default (0, 1)
+        Where inside its count the axis was at t = 0: theta_abs(0) = q (c_0 + s)
+        with c_0 the count at row 0 and s in [s_lo, s_hi], 0 <= s_lo <= s_hi <= 1.
+        The default, anywhere in the count, is what a real move gives (every
+        move but one that begins on a count edge); then theta(t_k) - theta(0)
+        lies in [q (n_k - s_hi), q (n_k + 1 - s_lo)), n_k = counts_k - counts_0,
+        i.e. [q n_k - q, q n_k + q) -- two-sided, and Theta widens to
+        [T_k - s_hi q t_k, T_k + (1 - s_lo) q t_k]. ``(0, 0)``: the start is
+        exactly on a count edge (a simulation started at theta = 0 and floored
+        from there, the assumption before issue 18). Only the from-rest family
+        depends on it (the offset cancels in a second difference).
+    start_speed_max : float, default 0
+        Bound on |theta'(0)|, rad/s, for a start known to be at rest only up to
+        it (0: at rest). The from-rest identity gains beta theta'(0) t_k, so the
+        coefficient of beta widens by start_speed_max t_k on each side; the
+        speed bound of the quadrature error grows by it too.
 
     Returns
     -------
     MoveConstraints
     """
+    s_lo, s_hi, v0 = _start_arguments(start_offset_counts, start_speed_max)
     counts = np.asarray(position_counts, dtype=float)
     u = np.asarray(input_applied, dtype=float)
     if counts.ndim == 1:
         counts, u = counts[:, None], u[:, None]
     if counts.shape != u.shape or counts.shape[0] < 1:
         raise SpecError("position_counts and input_applied must have the same shape (N, n)")
+    counts = counts - counts[:1]  # relative to the count at the start
     b_min, b_max, a_min, a_max = _prior_arrays(prior, counts.shape[1])
     if np.any(b_min <= 0) or np.any(a_min < 0):
         raise SpecError("identification needs a prior box with beta_min > 0 and alpha_min >= 0")
@@ -221,8 +256,8 @@ def move_constraints(
     u_abs = np.max(np.abs(u), axis=0) + e_u
     t_end = n_rows * h
     with np.errstate(divide="ignore"):
-        v_cap = (u_abs + float(disturbance_max) + load_abs) * np.minimum(t_end / b_min,
-                                                                          1.0 / a_min)
+        v_cap = v0 + (u_abs + float(disturbance_max) + load_abs) * np.minimum(
+            t_end / b_min, 1.0 / a_min)
     accel = (np.abs(u) + d_tot + load_abs + a_max * v_cap) / b_min  # |theta''| on each sample
     quad = np.concatenate([zero, np.cumsum(h ** 3 / 12.0 * accel[:-1], axis=0)])
     blocks = []  # (P_lo, P_hi, Q_lo, Q_hi, R, width, magnitude), each (rows, n)
@@ -230,7 +265,11 @@ def move_constraints(
         k = np.unique(np.linspace(1, n_rows - 1, min(n_rows - 1, MAX_REST_ROWS)).astype(int)) \
             if n_rows > 1 else np.zeros(0, dtype=int)
         tk = t[k]
-        blocks.append((p[k], p[k] + q, trap[k] - quad[k], trap[k] + q * tk + quad[k],
+        # theta(t_k) - theta(0) in [p_k - s_hi q, p_k + (1 - s_lo) q], minus theta'(0) t_k;
+        # Theta(t_k) = trapezoid of p, plus [-s_hi q t_k, (1 - s_lo) q t_k], plus +-quad
+        blocks.append((p[k] - s_hi * q - v0 * tk, p[k] + (1.0 - s_lo) * q + v0 * tk,
+                       trap[k] - s_hi * q * tk - quad[k],
+                       trap[k] + (1.0 - s_lo) * q * tk + quad[k],
                        u2[k] - 0.5 * load_hat * tk * tk,
                        np.broadcast_to(0.5 * (d_tot + load_hw) * tk * tk, p[k].shape)))
     for m in windows:
@@ -261,6 +300,22 @@ def move_constraints(
     a_matrix = np.concatenate([a1, a2], axis=0).transpose(1, 0, 2)
     b_vector = np.concatenate([b1, b2], axis=0).T
     return MoveConstraints(np.ascontiguousarray(a_matrix), np.ascontiguousarray(b_vector))
+
+
+def _start_arguments(start_offset_counts, start_speed_max) -> tuple[float, float, float]:
+    """(s_lo, s_hi, v0) checked: 0 <= s_lo <= s_hi <= 1 and v0 >= 0, finite."""
+    try:
+        s_lo, s_hi = (float(x) for x in start_offset_counts)
+    except (TypeError, ValueError):
+        raise SpecError(f"start_offset_counts ({start_offset_counts!r}) must be two numbers "
+                        "(s_lo, s_hi), the start's position inside its count") from None
+    if not (0.0 <= s_lo <= s_hi <= 1.0):
+        raise SpecError(f"start_offset_counts ({s_lo!r}, {s_hi!r}) must satisfy "
+                        "0 <= s_lo <= s_hi <= 1 (fractions of a count)")
+    v0 = float(start_speed_max)
+    if not (math.isfinite(v0) and v0 >= 0.0):
+        raise SpecError(f"start_speed_max ({start_speed_max!r}) must be a finite number >= 0")
+    return s_lo, s_hi, v0
 
 
 def _prior_arrays(prior, n: int):
@@ -535,6 +590,7 @@ def friction_constraints(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
     windows: tuple[int, ...] = WINDOW_SAMPLES, constant_load: tuple[float, float] = (0.0, 0.0),
+    start_offset_counts=START_ANYWHERE, start_speed_max: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Inequalities A [beta, alpha, f_c] <= b of one logged move from rest (one plant).
 
@@ -559,6 +615,10 @@ def friction_constraints(
     input_error_bound : float
     constant_load : (float, float), default (0, 0)
         [L_min, L_max], a known constant load (as :func:`move_constraints`).
+    start_offset_counts, start_speed_max
+        Where inside its count the move starts, and a bound on |theta'(0)|
+        (:func:`move_constraints`): they widen the from-rest rows' beta and
+        alpha coefficients exactly as there.
 
     Returns
     -------
@@ -566,10 +626,12 @@ def friction_constraints(
     b_vector : ndarray, shape (m,)
     sign_known_fraction : float
     """
+    s_lo, s_hi, v0 = _start_arguments(start_offset_counts, start_speed_max)
     counts = np.asarray(position_counts, dtype=float).reshape(-1)
     u = np.asarray(input_applied, dtype=float).reshape(-1)
     if counts.shape != u.shape or counts.size < 2:
         raise SpecError("position_counts and input_applied must have the same shape (N,), N >= 2")
+    counts = counts - counts[0]  # relative to the count at the start
     b_min, b_max = float(prior["beta_min"]), float(prior["beta_max"])
     a_min, a_max = float(prior["alpha_min"]), float(prior["alpha_max"])
     c_min, c_max = float(prior["coulomb_min"]), float(prior["coulomb_max"])
@@ -590,8 +652,8 @@ def friction_constraints(
     trap = np.concatenate([[0.0], np.cumsum(0.5 * h * (p[:-1] + p[1:]))])
     u_abs = float(np.max(np.abs(u))) + e_u
     t_end = n * h
-    v_cap = (u_abs + d_tot + c_max + load_abs) * (min(t_end / b_min, 1.0 / a_min) if a_min > 0
-                                                  else t_end / b_min)
+    v_cap = v0 + (u_abs + d_tot + c_max + load_abs) * (min(t_end / b_min, 1.0 / a_min)
+                                                       if a_min > 0 else t_end / b_min)
     accel = (np.abs(u) + d_tot + c_max + load_abs + a_max * v_cap) / b_min
     quad = np.concatenate([[0.0], np.cumsum(h ** 3 / 12.0 * accel[:-1])])
     # proven sign on sample j = [t_j, t_j+1]: the mean velocity over it lies in
@@ -614,8 +676,11 @@ def friction_constraints(
     rows_lo, rows_hi, rhs, width = [], [], [], []
     k = np.unique(np.linspace(1, n - 1, min(n - 1, MAX_REST_ROWS)).astype(int))
     tk = t[k]
-    rows_lo.append(np.stack([p[k], trap[k] - quad[k], f_lo[k]], axis=1))
-    rows_hi.append(np.stack([p[k] + q, trap[k] + q * tk + quad[k], f_hi[k]], axis=1))
+    # the start's sub-count offset and speed as in move_constraints
+    rows_lo.append(np.stack([p[k] - s_hi * q - v0 * tk, trap[k] - s_hi * q * tk - quad[k],
+                             f_lo[k]], axis=1))
+    rows_hi.append(np.stack([p[k] + (1.0 - s_lo) * q + v0 * tk,
+                             trap[k] + (1.0 - s_lo) * q * tk + quad[k], f_hi[k]], axis=1))
     rhs.append(u2[k] - 0.5 * load_hat * tk * tk)
     width.append(0.5 * (d_tot + load_hw) * tk * tk)
     ksum = np.concatenate([[0], np.cumsum(known)])
@@ -689,7 +754,8 @@ def lp_box_nd(lower, upper, a_matrix, b_vector):
 def identify_friction(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
-    constant_load: tuple[float, float] = (0.0, 0.0),
+    constant_load: tuple[float, float] = (0.0, 0.0), start_offset_counts=START_ANYWHERE,
+    start_speed_max: float = 0.0,
 ) -> FrictionIdentification:
     """The (beta, alpha, f_c) box of one logged move from rest (:func:`friction_constraints`).
 
@@ -701,7 +767,9 @@ def identify_friction(
     prior_t = tuple(float(prior[k]) for k in keys)
     a, b, known = friction_constraints(position_counts, input_applied, sample_time_s,
                                        counts_per_rev, disturbance_max, prior,
-                                       input_error_bound, constant_load=constant_load)
+                                       input_error_bound, constant_load=constant_load,
+                                       start_offset_counts=start_offset_counts,
+                                       start_speed_max=start_speed_max)
     lower = np.array(prior_t[0::2])
     upper = np.array(prior_t[1::2])
     res = lp_box_nd(lower, upper, a, b)
@@ -718,7 +786,8 @@ def identify_friction(
 def refine_friction(
     first: Identification, position_counts, input_applied, sample_time_s: float,
     counts_per_rev: float, disturbance_max: float, coulomb, input_error_bound: float = 0.0,
-    constant_load: tuple[float, float] = (0.0, 0.0),
+    constant_load: tuple[float, float] = (0.0, 0.0), start_offset_counts=START_ANYWHERE,
+    start_speed_max: float = 0.0,
 ) -> FrictionIdentification:
     """The (beta, alpha, f_c) box of one plant's move, starting from its (beta, alpha) cut.
 
@@ -743,6 +812,9 @@ def refine_friction(
         As :func:`identify_friction`.
     constant_load : (float, float), default (0, 0)
         [L_min, L_max] of a known constant load (:func:`move_constraints`).
+    start_offset_counts, start_speed_max
+        The start's sub-count offset and speed bound (:func:`move_constraints`);
+        pass those ``first`` was computed with.
 
     Returns
     -------
@@ -757,7 +829,9 @@ def refine_friction(
     keys = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
     inner = dict(zip(keys, tuple(first.box) + (c0, c1), strict=True))
     fr = identify_friction(position_counts, input_applied, sample_time_s, counts_per_rev,
-                           disturbance_max, inner, input_error_bound, constant_load=constant_load)
+                           disturbance_max, inner, input_error_bound, constant_load=constant_load,
+                           start_offset_counts=start_offset_counts,
+                           start_speed_max=start_speed_max)
     rows = first.rows + fr.rows
     if not fr.consistent:
         return FrictionIdentification(prior6, prior6, False, rows, fr.sign_known_fraction,

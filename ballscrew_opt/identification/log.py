@@ -4,8 +4,10 @@ A log has one row per controller sample k = 0 ... N-1, with the columns
 :data:`LOG_COLUMNS`:
 
 * ``t_s`` -- t_k = k T_s, s (row 1 is t = 0);
-* ``position_counts`` -- the encoder count read at t_k, relative to the start
-  (the count of the position floored to whole counts, row 1 is 0);
+* ``position_counts`` -- the encoder count read at t_k, relative to the count
+  at the start (the counting encoder floors the absolute position to whole
+  counts; row 1 is 0). Where inside its count the move started is unknown
+  (anywhere in [0, 1) count), and the identifier assumes nothing about it;
 * ``input_applied`` -- the input held from t_k to t_k + T_s (after saturation
   and the D/A), input units.
 
@@ -26,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ballscrew_opt.errors import SpecError
+from ballscrew_opt.identification.bounds import START_ANYWHERE
 from ballscrew_opt.spec import Problem
 
 #: Columns of a move log, in file order.
@@ -80,6 +83,7 @@ class MoveLog:
 def log_from_history(
     theta_rad, u_applied, sample_time_s: float, encoder_counts_per_rev: float,
     problem_digest: str | None = None, plant: str | None = None,
+    start_offset_counts: float = 0.0,
 ) -> MoveLog:
     """The log an encoder and the D/A would give of one simulated plant.
 
@@ -90,12 +94,17 @@ def log_from_history(
         the first N = len(u_applied) are logged.
     u_applied : array_like, shape (N,)
         Input that reached the plant over each sample.
+    start_offset_counts : float, default 0
+        Where the encoder's count grid lies: the encoder reads
+        floor(theta / q + start_offset_counts), logged relative to its reading
+        at row 0. With theta(0) = 0 this is the start's position inside its
+        count, in [0, 1) (0: on a count edge).
     """
     u = np.asarray(u_applied, dtype=float).reshape(-1)
     theta = np.asarray(theta_rad, dtype=float).reshape(-1)[: u.shape[0]]
     step = 2.0 * math.pi / encoder_counts_per_rev
-    counts = np.floor(theta / step)  # the counting encoder: whole counts, floored
-    counts[0] = 0.0
+    counts = np.floor(theta / step + float(start_offset_counts))  # whole counts, floored
+    counts = counts - counts[0]
     t = np.arange(u.shape[0]) * sample_time_s
     return MoveLog(t, counts, u, float(sample_time_s), float(encoder_counts_per_rev),
                    problem_digest, plant)
@@ -305,7 +314,8 @@ def read_log(path: str | Path, problem: Problem) -> MoveLog:
 
 
 def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: float = 0.0,
-                 disturbance_max: float | None = None):
+                 disturbance_max: float | None = None, start_offset_counts=START_ANYWHERE,
+                 start_speed_max: float = 0.0):
     """Identify (beta, alpha) from one log against the problem's box (or ``prior``).
 
     Parameters
@@ -318,6 +328,12 @@ def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: 
         Bound on |applied - logged| input, input units.
     disturbance_max : float, optional
         The bound on |d| assumed; default :func:`identification_bound`.
+    start_offset_counts : (float, float), default (0, 1)
+        Where inside its count the move started, fractions of a count
+        (:func:`~ballscrew_opt.identification.bounds.move_constraints`); the
+        default assumes nothing.
+    start_speed_max : float, default 0
+        Bound on |theta'(0)|, rad/s (0: the move starts at rest).
 
     Returns
     -------
@@ -335,12 +351,15 @@ def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: 
                             identification_bound(problem) if disturbance_max is None
                             else disturbance_max, box,
                             input_error_bound=input_error_bound,
-                            constant_load=(p.constant_load_min, p.constant_load_max))
+                            constant_load=(p.constant_load_min, p.constant_load_max),
+                            start_offset_counts=start_offset_counts,
+                            start_speed_max=start_speed_max)
     return identify(cons, [prior])[0]
 
 
 def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
-                          input_error_bound: float = 0.0):
+                          input_error_bound: float = 0.0, start_offset_counts=START_ANYWHERE,
+                          start_speed_max: float = 0.0):
     """Identify (beta, alpha, f_c) from one log of a problem with dry friction.
 
     First the (beta, alpha) polygon with the friction counted in d
@@ -359,6 +378,8 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
         (beta_min, beta_max, alpha_min, alpha_max, coulomb_min, coulomb_max);
         default the problem's.
     input_error_bound : float, default 0
+    start_offset_counts, start_speed_max
+        As :func:`identify_log`.
 
     Returns
     -------
@@ -371,10 +392,14 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
         prior = (p.beta_min, p.beta_max, p.alpha_min, p.alpha_max, p.coulomb_min, p.coulomb_max)
     prior = tuple(float(v) for v in prior)
     first = identify_log(problem, log, Polygon.from_box(*prior[:4]), input_error_bound,
-                         disturbance_max=p.disturbance_max + prior[5])
+                         disturbance_max=p.disturbance_max + prior[5],
+                         start_offset_counts=start_offset_counts,
+                         start_speed_max=start_speed_max)
     return refine_friction(first, log.position_counts, log.input_applied, log.sample_time_s,
                            log.encoder_counts_per_rev, p.disturbance_max, prior[4:],
-                           input_error_bound, (p.constant_load_min, p.constant_load_max))
+                           input_error_bound, (p.constant_load_min, p.constant_load_max),
+                           start_offset_counts=start_offset_counts,
+                           start_speed_max=start_speed_max)
 
 
 def identification_bound(problem: Problem) -> float:
