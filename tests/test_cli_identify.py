@@ -43,7 +43,8 @@ def test_round_trip_simulate_log_identify(tmp_path):
     assert data["consistent"] is True
     assert box["beta_min"] <= TRUE[0] <= box["beta_max"]
     assert box["alpha_min"] <= TRUE[1] <= box["alpha_max"]
-    # one move narrows both intervals by more than 90 % (measured: 98.5 %, 98.6 %)
+    # one move narrows both intervals by more than 90 % (measured: 98.4 %, 98.6 %; 98.5 %
+    # for beta when the from-rest rows assumed a start on a count edge)
     assert data["narrowed_percent"]["beta"] > 90 and data["narrowed_percent"]["alpha"] > 90
     assert data["prior"]["beta_min"] == 6.9095e-4
 
