@@ -4,16 +4,19 @@ A log has one row per controller sample k = 0 ... N-1, with the columns
 :data:`LOG_COLUMNS`:
 
 * ``t_s`` -- t_k = k T_s, s (row 1 is t = 0);
-* ``position_counts`` -- the encoder count read at t_k, relative to the start
-  (the count of the position floored to whole counts, row 1 is 0);
+* ``position_counts`` -- the encoder count read at t_k, relative to the count
+  at the start (the counting encoder floors the absolute position to whole
+  counts; row 1 is 0). Where inside its count the move started is unknown
+  (anywhere in [0, 1) count), and the identifier assumes nothing about it;
 * ``input_applied`` -- the input held from t_k to t_k + T_s (after saturation
   and the D/A), input units.
 
 Comment lines (``#``) before the column names hold ``key = value`` pairs:
 ``problem_digest`` (:func:`ballscrew_opt.problem_io.problem_digest` of the problem
 the move ran on), ``sample_time_s``, ``encoder_counts_per_rev`` and ``plant``
-(which plant moved, free text). :func:`read_log` checks a log against a problem
-and refuses a malformed one with one line naming the row and the rule.
+(which plant moved, free text). Numbers are written exactly (``repr``; the
+encoder's counts as a whole number). :func:`read_log` checks a log against a
+problem and refuses a malformed one with one line naming the row and the rule.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ballscrew_opt.errors import SpecError
+from ballscrew_opt.identification.bounds import START_ANYWHERE
 from ballscrew_opt.spec import Problem
 
 #: Columns of a move log, in file order.
@@ -79,6 +83,7 @@ class MoveLog:
 def log_from_history(
     theta_rad, u_applied, sample_time_s: float, encoder_counts_per_rev: float,
     problem_digest: str | None = None, plant: str | None = None,
+    start_offset_counts: float = 0.0,
 ) -> MoveLog:
     """The log an encoder and the D/A would give of one simulated plant.
 
@@ -89,12 +94,17 @@ def log_from_history(
         the first N = len(u_applied) are logged.
     u_applied : array_like, shape (N,)
         Input that reached the plant over each sample.
+    start_offset_counts : float, default 0
+        Where the encoder's count grid lies: the encoder reads
+        floor(theta / q + start_offset_counts), logged relative to its reading
+        at row 0. With theta(0) = 0 this is the start's position inside its
+        count, in [0, 1) (0: on a count edge).
     """
     u = np.asarray(u_applied, dtype=float).reshape(-1)
     theta = np.asarray(theta_rad, dtype=float).reshape(-1)[: u.shape[0]]
     step = 2.0 * math.pi / encoder_counts_per_rev
-    counts = np.floor(theta / step)  # the counting encoder: whole counts, floored
-    counts[0] = 0.0
+    counts = np.floor(theta / step + float(start_offset_counts))  # whole counts, floored
+    counts = counts - counts[0]
     t = np.arange(u.shape[0]) * sample_time_s
     return MoveLog(t, counts, u, float(sample_time_s), float(encoder_counts_per_rev),
                    problem_digest, plant)
@@ -106,7 +116,7 @@ def log_text(log: MoveLog) -> str:
     if log.problem_digest is not None:
         lines.append(f"# problem_digest = {log.problem_digest}")
     lines.append(f"# sample_time_s = {log.sample_time_s!r}")
-    lines.append(f"# encoder_counts_per_rev = {log.encoder_counts_per_rev:g}")
+    lines.append(f"# encoder_counts_per_rev = {exact_number(log.encoder_counts_per_rev)}")
     if log.plant is not None:
         lines.append(f"# plant = {' '.join(str(log.plant).split())}")
     lines.append(",".join(LOG_COLUMNS))
@@ -114,6 +124,15 @@ def log_text(log: MoveLog) -> str:
                        log.input_applied.tolist(), strict=True):
         lines.append(f"{t!r},{int(c)},{u!r}")
     return "\n".join(lines) + "\n"
+
+
+def exact_number(value: float) -> str:
+    """``value`` written so that ``float()`` reads it back exactly: a whole number
+    as its digits (2**20 -> ``1048576``), any other by ``repr``."""
+    value = float(value)
+    if value.is_integer() and abs(value) < 2.0 ** 53:
+        return str(int(value))
+    return repr(value)
 
 
 def write_log(log: MoveLog, path: str | Path, force: bool = False,
@@ -218,17 +237,34 @@ def read_log(path: str | Path, problem: Problem) -> MoveLog:
             raise SpecError(f"{file}: header `sample_time_s` ({ts_log!r}) is not the problem's "
                             f"`controller.sample_time_s` ({ts!r})")
     counts_rev = problem.rig.encoder_counts_per_rev
+    warnings: list[str] = []
     if "encoder_counts_per_rev" in header:
+        enc_text = header["encoder_counts_per_rev"]
         try:
-            enc_log = float(header["encoder_counts_per_rev"])
+            enc_log = float(enc_text)
         except ValueError:
             raise SpecError(f"{file}: header `encoder_counts_per_rev` "
-                            f"({header['encoder_counts_per_rev']!r}) is not a number") from None
+                            f"({enc_text!r}) is not a number") from None
+        # bsopt before issue 18 wrote the header with %g (6 significant digits):
+        # 2**20 counts as 1.04858e+06. Such a header matches the problem's encoder
+        # when it is the problem's value written that way.
+        legacy = "e" in enc_text.lower() and math.isfinite(enc_log) and abs(enc_log) >= 1e6
         if counts_rev is not None and enc_log != counts_rev:
-            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_log:g}) is not the "
-                            f"problem's `rig.encoder_counts_per_rev` ({counts_rev:g})")
+            if legacy and enc_text == f"{counts_rev:g}":
+                warnings.append(f"{file}: header `encoder_counts_per_rev` ({enc_text}) is "
+                                f"rounded to 6 digits (an older bsopt); it is the problem's "
+                                f"{exact_number(counts_rev)} so rounded, which is used")
+                enc_log = float(counts_rev)
+            else:
+                raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_text}) is not "
+                                f"the problem's `rig.encoder_counts_per_rev` "
+                                f"({exact_number(counts_rev)})")
         if not (math.isfinite(enc_log) and enc_log >= 1):
-            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_log:g}) must be >= 1")
+            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_text}) must be >= 1")
+        if counts_rev is None and legacy:
+            raise SpecError(f"{file}: header `encoder_counts_per_rev` ({enc_text}) may be "
+                            "rounded to 6 digits (an older bsopt wrote it so): write it as a "
+                            "whole number, or give `rig.encoder_counts_per_rev` in the problem")
         counts_rev = enc_log
     if counts_rev is None:
         raise SpecError(f"{file}: the encoder resolution is unknown: give "
@@ -268,7 +304,6 @@ def read_log(path: str | Path, problem: Problem) -> MoveLog:
         raise SpecError(f"{where(k)}: `position_counts` ({counts[k]:g}) is farther than any "
                         f"plant of the box moves from rest by t = {t[k]:.6g} s (at most "
                         f"{np.floor(reach[k] + 1e-9):g} counts): the log does not start at rest")
-    warnings: list[str] = []
     digest = header.get("problem_digest")
     own = problem_digest(problem)
     if digest is not None and digest != own:
@@ -279,7 +314,8 @@ def read_log(path: str | Path, problem: Problem) -> MoveLog:
 
 
 def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: float = 0.0,
-                 disturbance_max: float | None = None):
+                 disturbance_max: float | None = None, start_offset_counts=START_ANYWHERE,
+                 start_speed_max: float = 0.0):
     """Identify (beta, alpha) from one log against the problem's box (or ``prior``).
 
     Parameters
@@ -292,6 +328,12 @@ def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: 
         Bound on |applied - logged| input, input units.
     disturbance_max : float, optional
         The bound on |d| assumed; default :func:`identification_bound`.
+    start_offset_counts : (float, float), default (0, 1)
+        Where inside its count the move started, fractions of a count
+        (:func:`~ballscrew_opt.identification.bounds.move_constraints`); the
+        default assumes nothing.
+    start_speed_max : float, default 0
+        Bound on |theta'(0)|, rad/s (0: the move starts at rest).
 
     Returns
     -------
@@ -309,12 +351,15 @@ def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: 
                             identification_bound(problem) if disturbance_max is None
                             else disturbance_max, box,
                             input_error_bound=input_error_bound,
-                            constant_load=(p.constant_load_min, p.constant_load_max))
+                            constant_load=(p.constant_load_min, p.constant_load_max),
+                            start_offset_counts=start_offset_counts,
+                            start_speed_max=start_speed_max)
     return identify(cons, [prior])[0]
 
 
 def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
-                          input_error_bound: float = 0.0):
+                          input_error_bound: float = 0.0, start_offset_counts=START_ANYWHERE,
+                          start_speed_max: float = 0.0):
     """Identify (beta, alpha, f_c) from one log of a problem with dry friction.
 
     First the (beta, alpha) polygon with the friction counted in d
@@ -333,6 +378,8 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
         (beta_min, beta_max, alpha_min, alpha_max, coulomb_min, coulomb_max);
         default the problem's.
     input_error_bound : float, default 0
+    start_offset_counts, start_speed_max
+        As :func:`identify_log`.
 
     Returns
     -------
@@ -345,10 +392,14 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
         prior = (p.beta_min, p.beta_max, p.alpha_min, p.alpha_max, p.coulomb_min, p.coulomb_max)
     prior = tuple(float(v) for v in prior)
     first = identify_log(problem, log, Polygon.from_box(*prior[:4]), input_error_bound,
-                         disturbance_max=p.disturbance_max + prior[5])
+                         disturbance_max=p.disturbance_max + prior[5],
+                         start_offset_counts=start_offset_counts,
+                         start_speed_max=start_speed_max)
     return refine_friction(first, log.position_counts, log.input_applied, log.sample_time_s,
                            log.encoder_counts_per_rev, p.disturbance_max, prior[4:],
-                           input_error_bound, (p.constant_load_min, p.constant_load_max))
+                           input_error_bound, (p.constant_load_min, p.constant_load_max),
+                           start_offset_counts=start_offset_counts,
+                           start_speed_max=start_speed_max)
 
 
 def identification_bound(problem: Problem) -> float:
