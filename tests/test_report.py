@@ -747,5 +747,7 @@ def test_adaptive_section_numbers_match_an_independent_adapt_run(adaptive_axis):
     for m in rows:
         assert f"| {m['move']} | {m['mean_planned_t_f_s']:.5f} |" in md
     last = nominal["moves"][-1]
-    assert (f"planned in {last['planned_t_f_s']:.5f} s: "
-            f"{last['gain_vs_fixed_percent']:.1f} % shorter than the fixed robust plan") in md
+    gain = last["gain_vs_fixed_percent"]
+    word = "as long as" if round(abs(gain), 1) == 0 else (
+        f"{abs(gain):.1f} % {'shorter' if gain > 0 else 'longer'} than")
+    assert f"planned in {last['planned_t_f_s']:.5f} s: {word} the fixed robust plan" in md

@@ -31,9 +31,29 @@ FIGURE_HORIZON_S = {"improved-gsmc": 1.0, "gsmc": 2.5, "smc": 2.5}
 #: What each setting is called in the report.
 SETTING_NAMES = {"problem": "problem file's setting", "recommended": "recommended setting",
                  "tuned": "tuned setting"}
+#: What the tuner's best is called when it is not admissible (some vertex plant never
+#: settles, or a request leaves the input limits): the closest setting it found, or,
+#: when no searched setting beat it, the problem's own (or the defaults) it kept.
+NOT_ADMISSIBLE_NAMES = {"searched": "closest setting found by the tuner, not admissible",
+                        "problem": "problem file's setting, kept by the tuner, not admissible",
+                        "defaults": "default setting, kept by the tuner, not admissible"}
 #: Horizon of the GSMC's and SMC's figures on an axis other than the paper's, as a
 #: multiple of its closed-form time (2.5 s = 3.7 x 0.6787 s on the paper's rig).
 SLOW_HORIZON_FACTOR = 3.7
+
+
+def setting_name(key: str, tuning: dict | None = None) -> str:
+    """What the report calls the setting ``key``; ``tuning`` is the tuner's ``to_dict()``.
+
+    The tuner's best is the "tuned setting" only when it is admissible (every vertex
+    plant settles, every request inside the input limits); else it is named for what
+    it is (:data:`NOT_ADMISSIBLE_NAMES`).
+    """
+    if key != "tuned" or not tuning or tuning.get("admissible", True):
+        return SETTING_NAMES[key]
+    if not tuning.get("is_baseline"):
+        return NOT_ADMISSIBLE_NAMES["searched"]
+    return NOT_ADMISSIBLE_NAMES["defaults" if tuning.get("controller_defaulted") else "problem"]
 
 
 def setting_dict(setting: study.Setting) -> dict:

@@ -46,6 +46,28 @@ def change(reference, value) -> str:
     return f"{100.0 * (value - reference) / reference:+.1f} %"
 
 
+def by_sign(x, more: str, less: str, same: str, digits: int = 1) -> str:
+    """A signed percentage in words: "0.8 % {more}" when x > 0, "0.8 % {less}" when x < 0,
+    ``same`` when it rounds to 0 at ``digits`` decimals ('–' when missing)."""
+    if not finite(x):
+        return f"– % {more}"
+    size = f"{abs(x):.{digits}f}"
+    if float(size) == 0.0:
+        return same
+    return f"{size} % {more if x > 0 else less}"
+
+
+def shorter_or_longer(saved_percent, digits: int = 1) -> str:
+    """A time against a reference, from how much shorter it is in % of the reference:
+    "0.8 % shorter than", "0.8 % longer than" (a negative saving), or "as long as"."""
+    return by_sign(saved_percent, "shorter than", "longer than", "as long as", digits)
+
+
+def above_or_below(above_percent, digits: int = 2) -> str:
+    """"0.12 % above", "0.12 % below" or "at" (a time against an optimum)."""
+    return by_sign(above_percent, "above", "below", "at", digits)
+
+
 def percent(x, digits: int = 1) -> str:
     """Signed percentage; a rounding residue (1e-14 %) prints as +0.0 %, not -0.0 %."""
     if not finite(x):

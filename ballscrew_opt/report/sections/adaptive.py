@@ -14,14 +14,16 @@ import numpy as np
 
 from ballscrew_opt.report.document import Block, BulletList, Figure, Paragraph, Table
 from ballscrew_opt.report.section import Run, Section
-from ballscrew_opt.report.settings import SETTING_NAMES, setting_dict
+from ballscrew_opt.report.settings import setting_dict, setting_name
 from ballscrew_opt.report.text import (
+    above_or_below,
     heading,
     num,
     percent,
     seconds_or_never,
     seconds_text,
     setting_text,
+    shorter_or_longer,
     sig,
 )
 from ballscrew_opt.simulation.plant import PlantSet, nominal_plants
@@ -55,14 +57,15 @@ def _outside_rel(result) -> np.ndarray:
 
 
 def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: int,
-                     vertex_set: PlantSet, horizon_s: float, tolerance_rad: float
-                     ) -> tuple[dict, dict]:
+                     vertex_set: PlantSet, horizon_s: float, tolerance_rad: float,
+                     tuning: dict | None = None) -> tuple[dict, dict]:
     """K moves back and forth, each planned on the box the earlier moves identified.
 
     Runs :func:`ballscrew_opt.studies.adapt.adapt` (``bsopt adapt``) once
     on the box-centre plant without disturbance followed by the vertex x disturbance
     set of the closed-loop verification, with the setting the report verifies last,
-    its horizon and its settling band.
+    its horizon and its settling band; ``tuning`` (the tuner's ``to_dict()``, when the
+    setting is the tuner's) names it (:func:`~ballscrew_opt.report.settings.setting_name`).
 
     Returns
     -------
@@ -117,7 +120,7 @@ def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: i
     data = {
         "moves": result.n_moves,
         "setting_key": setting_key,
-        "setting_name": SETTING_NAMES[setting_key],
+        "setting_name": setting_name(setting_key, tuning),
         "setting": setting_dict(setting),
         "horizon_s": result.horizon_s,
         "tolerance_rad": result.tolerance_rad,
@@ -143,7 +146,7 @@ def collect(run: Run) -> None:
     last_key, last_setting = run.settings[-1]
     run.data["adaptive"], run.state["adaptive"] = adaptive_section(
         run.problem, last_key, last_setting, run.options.adapt_moves, run.vertex_set,
-        run.horizon_s, run.tolerance_rad)
+        run.horizon_s, run.tolerance_rad, run.data["closed_loop"]["tuning"])
 
 
 def figures(run: Run) -> None:
@@ -202,7 +205,7 @@ def _inside_sentence(ad: dict, boxes: int) -> str:
 
 
 def blocks(data: dict, titles: dict) -> list[Block]:
-    """Issue 14: the box shrinking move by move and the planned times (``--adapt-moves``)."""
+    """The box shrinking move by move and the planned times (``--adapt-moves``)."""
     ad = data.get("adaptive")
     if not ad:
         return []
@@ -253,9 +256,10 @@ def blocks(data: dict, titles: dict) -> list[Block]:
                   + [m["max_abs_input"] for m in nominal["moves"]])
     findings = [
         f"The box-centre plant's last move (move {moves}) is planned in "
-        f"{seconds_text(last['planned_t_f_s'], 5)}: {num(last['gain_vs_fixed_percent'], 1)} % "
-        f"shorter than the fixed robust plan ({seconds_text(fixed, 5)}) and "
-        f"{num(last['above_own_optimum_percent'], 2)} % above its own robust optimum "
+        f"{seconds_text(last['planned_t_f_s'], 5)}: "
+        f"{shorter_or_longer(last['gain_vs_fixed_percent'])} the fixed robust plan "
+        f"({seconds_text(fixed, 5)}) and "
+        f"{above_or_below(last['above_own_optimum_percent'])} its own robust optimum "
         f"({seconds_text(own, 5)}: its true β and α, the same D and planner margin).",
         _inside_sentence(ad, moves * (n + 1)),
         (f"Every move's request stays within [{u_min:g}, {u_max:g}] u."
@@ -268,7 +272,8 @@ def blocks(data: dict, titles: dict) -> list[Block]:
     if moves >= 3:
         third = [m for m in vert["moves"] if m["move"] == 3][0]
         findings.append(
-            "Issue 14's target, move 3 within 3 % of the own optimum: box centre "
+            "Move 3 against the target of docs/adaptive.md (within 3 % of the own robust "
+            "optimum): box centre "
             f"{percent(nominal['moves'][2]['above_own_optimum_percent'], 2)}, vertex plants "
             f"at most {percent(third['max_above_own_optimum_percent'], 2)}.")
     setting = ad["setting"]

@@ -21,6 +21,7 @@ from ballscrew_opt.report.settings import (
     horizons,
     setting_dict,
     setting_keys,
+    setting_name,
 )
 from ballscrew_opt.report.text import (
     change,
@@ -78,8 +79,10 @@ def _overrides(setting: study.Setting) -> dict:
             "boundary_layer_rad_s": setting.boundary_layer_rad_s}
 
 
-def _figure_cases(problem, settings, with_paper: bool, vertex_set) -> list[tuple]:
-    """(file, label, controller, plan, setting, plants, plant label) of each figure.
+def _figure_cases(problem, settings, with_paper: bool, vertex_set, names: dict[str, str]
+                  ) -> list[tuple]:
+    """(file, label, controller, plan, setting, plants, plant label) of each figure;
+    ``names``: what each setting key is called (:func:`setting_name`).
 
     With the paper: its Figs 3-5 analogues (each controller, the first setting,
     the closed-form plan) and the time-optimal plan with the last setting. Else:
@@ -91,7 +94,7 @@ def _figure_cases(problem, settings, with_paper: bool, vertex_set) -> list[tuple
     first_key, first = settings[0]
     last_key, last = settings[-1]
     fast_plan = study.plan_trajectory(problem, "time-optimal", last.plan_margin)
-    last_name = SETTING_NAMES[last_key]
+    last_name = names[last_key]
     fast = [
         ("closed_loop_igsmc_time_optimal.png", f"improved GSMC, time-optimal plan ({last_name})",
          "improved-gsmc", fast_plan, last, nominal, nominal_label),
@@ -100,7 +103,7 @@ def _figure_cases(problem, settings, with_paper: bool, vertex_set) -> list[tuple
          vertex_set, vertex_label),
     ]
     if with_paper:
-        name = SETTING_NAMES[first_key].replace("problem file's", "problem")
+        name = names[first_key].replace("problem file's", "problem")
         paper_plan = study.plan_trajectory(problem, "paper", first.plan_margin)
         return [
             ("closed_loop_igsmc_paper.png", f"improved GSMC, paper's plan ({name})",
@@ -177,11 +180,12 @@ def collect(run: Run) -> None:
     run.vertex_set = vertex_plants(problem, seed=options.seed)
     tuned = _tune(run) if "tuned" in run.setting_keys else None
     run.settings = closed_loop_settings(problem, run.setting_keys, tuned)
+    names = {key: setting_name(key, tuned) for key in run.setting_keys}
 
     mc_set = monte_carlo_plants(problem, options.monte_carlo, seed=options.seed)
     closed_loop, mc_settling = [], {}
     for key, setting in run.settings:
-        entry = {"key": key, "name": SETTING_NAMES[key], "setting": setting_dict(setting)}
+        entry = {"key": key, "name": names[key], "setting": setting_dict(setting)}
         for set_key, plants in (("vertices", run.vertex_set), ("monte_carlo", mc_set)):
             run.tick()
             entry[set_key], settling = _comparison(problem, setting, plants, run.horizon_s)
@@ -190,7 +194,7 @@ def collect(run: Run) -> None:
         closed_loop.append(entry)
 
     run.tick()
-    cases = _figure_cases(problem, run.settings, run.with_paper, run.vertex_set)
+    cases = _figure_cases(problem, run.settings, run.with_paper, run.vertex_set, names)
     runs, batches = _nominal_runs(problem, run.tolerance_rad, cases, figure_horizon_s)
     run.state["closed_loop"] = {"batches": batches, "mc_settling": mc_settling}
     run.data["closed_loop"] = {
@@ -230,7 +234,7 @@ def figures(run: Run) -> None:
         {plan_names[kind]: shown[kind] for kind in study.TRAJECTORIES},
         {plan_names[kind]: planned_s[kind] for kind in study.TRAJECTORIES},
         f"Settling time over {run.options.monte_carlo} Monte Carlo plants "
-        f"({SETTING_NAMES[last_key]})",
+        f"({last['name']})",
         resolution_s=run.problem.controller.sample_time_s))
 
 
@@ -258,15 +262,20 @@ def setting_origin(data: dict, entry: dict) -> str:
              f"vertex plants, max |u| requested {num(tuned.get('max_abs_input'), 3)} u")
     if finite(never) and never:
         found += f", {never} plants never settling"
-    if tuned.get("is_baseline"):
-        found += "; no searched setting beat the problem's own, which it keeps"
-    if tuned.get("feasible") is False:
-        found += ("; **no setting settles every plant with the input inside its limits**, "
-                  "this is the nearest")
-    return (f"The **tuned setting**: {why}, so `bsopt tune` "
-            "(`ballscrew_opt.studies.tune.tune`) searched c, η, φ and the planner margin on "
-            "the vertex × disturbance plants for the smallest worst-case settling of the "
-            f"time-optimal plan with the input inside its limits; it found {found}.")
+    searched = (f"{why}, so `bsopt tune` (`ballscrew_opt.studies.tune.tune`) searched c, η, φ "
+                "and the planner margin on the vertex × disturbance plants for the smallest "
+                "worst-case settling of the time-optimal plan with the input inside its limits")
+    if tuned.get("admissible", True):
+        if tuned.get("is_baseline"):
+            found += "; no searched setting beat the problem's own, which it keeps"
+        return f"The **tuned setting**: {searched}; it found {found}."
+    kept = ("no searched setting came closer than the "
+            + ("defaults, which it keeps" if data["problem"].get("controller_defaulted")
+               else "problem file's own setting, which it keeps")
+            if tuned.get("is_baseline") else "this is the closest it found")
+    return (f"The **{entry['name']}**: {searched}. **No setting it tried is admissible** "
+            "(every vertex plant settled, every request inside the input limits); "
+            f"{kept}: {found}.")
 
 
 def _plan_rows(data: dict, set_label: str, block: dict) -> list[tuple[str, ...]]:

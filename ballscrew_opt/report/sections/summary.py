@@ -9,6 +9,7 @@ from __future__ import annotations
 from ballscrew_opt.report.document import Block, BulletList
 from ballscrew_opt.report.section import Section
 from ballscrew_opt.report.text import (
+    above_or_below,
     change,
     closed_form_name,
     heading,
@@ -16,6 +17,7 @@ from ballscrew_opt.report.text import (
     paper_shown,
     seconds_text,
     setting_text,
+    shorter_or_longer,
     sig,
 )
 
@@ -69,9 +71,10 @@ def blocks(data: dict, titles: dict) -> list[Block]:
         items.append(
             f"Learning the plant ({adaptive['moves']} moves, each re-planned on the box the "
             f"earlier moves identified): the box-centre plant's last move is planned in "
-            f"**{num(last['planned_t_f_s'])} s**, {num(last['gain_vs_fixed_percent'], 1)} % "
-            f"shorter than the fixed robust plan ({num(adaptive['fixed_robust_t_f_s'])} s) "
-            f"and {num(last['above_own_optimum_percent'], 2)} % above its own robust optimum "
+            f"**{num(last['planned_t_f_s'])} s**, "
+            f"{shorter_or_longer(last['gain_vs_fixed_percent'])} the fixed robust plan "
+            f"({num(adaptive['fixed_robust_t_f_s'])} s) "
+            f"and {above_or_below(last['above_own_optimum_percent'])} its own robust optimum "
             f"({num(adaptive['nominal']['own_optimum_s'])} s).")
     sizing = data.get("sizing")
     if sizing:
@@ -90,8 +93,18 @@ def blocks(data: dict, titles: dict) -> list[Block]:
 
 def _controller_sentence(data: dict) -> str:
     """Which controller setting the closed loop of this axis uses, and why."""
-    keys = [e["key"] for e in data["closed_loop"]["settings"]]
-    if "tuned" in keys and data["problem"].get("controller_defaulted"):
+    entries = data["closed_loop"]["settings"]
+    keys = [e["key"] for e in entries]
+    defaulted = data["problem"].get("controller_defaulted")
+    tuning = data["closed_loop"].get("tuning") or {}
+    if "tuned" in keys and not tuning.get("admissible", True):
+        name = next(e["name"] for e in entries if e["key"] == "tuned")
+        why = ("the problem file has no [controller] section" if defaulted
+               else "the problem file's [controller] beside it (`--tune`)")
+        return ("Controller setting: **no admissible setting found** by `bsopt tune` (none "
+                "it tried settles every vertex plant with the input inside its limits); the "
+                f"report verifies the {name} ({why}).")
+    if "tuned" in keys and defaulted:
         return ("Controller setting: **tuned for this axis** by `bsopt tune`, because the "
                 "problem file has no [controller] section.")
     if "tuned" in keys:
@@ -99,7 +112,6 @@ def _controller_sentence(data: dict) -> str:
                 "this axis** by `bsopt tune` (`--tune`).")
     return ("Controller setting: the **problem file's [controller]** section (η, φ, c) with "
             "its `input.feedback_margin` as the planner margin; `--tune` would tune one.")
-
 
 
 SECTION = Section("summary", "Summary", blocks)
