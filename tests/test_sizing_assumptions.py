@@ -119,3 +119,55 @@ def test_encoder_rules():
                                         "whole number"):
         sizing_spec_from_dict(data)
     assert dataclasses.replace(SizingDrive(0.5), encoder_counts_per_rev=1000).encoder_counts_per_rev
+
+
+# --- where the required keys come from (issue 18 item 9.4) ------------------------------
+CYCLE_SPEC = "problems/sizing_vertical_lift_cycle.toml"
+
+
+def _appendix_sources(spec) -> dict[str, str]:
+    """The "from" column of the report's Appendix B, by dotted key."""
+    from ballscrew_opt.report.markdown import render_markdown
+    from ballscrew_opt.report.registry import APPENDICES
+    from ballscrew_opt.report.sections.sizing import appendix_blocks
+    from ballscrew_opt.sizing.assumptions import required_sources
+    from ballscrew_opt.sizing.result import spec_summary
+
+    data = {"sizing": {"spec": {**spec_summary(spec), "source": "spec.toml"},
+                       "assumptions": assumptions(spec),
+                       "required_sources": required_sources(spec)}}
+    md = render_markdown(appendix_blocks(data, APPENDICES))
+    rows = [line.split(" | ") for line in md.splitlines() if line.startswith("| ")][1:]
+    return {f"{r[0][2:]}.{r[1]}": r[3].rstrip(" |") for r in rows}
+
+
+def test_a_cycle_spec_does_not_claim_it_gave_the_stroke():
+    from conftest import ROOT
+
+    spec = load_sizing_spec(ROOT / CYCLE_SPEC)
+    assert spec.move.stroke_m == 0.3 and spec.move.move_time_s == 0.5  # from cycle[0]
+    assert "move.stroke_m" not in spec.given_keys
+    sources = _appendix_sources(spec)
+    assert sources["move.stroke_m"] == "[[cycle]] first move (cycle[0].stroke_m)"
+    assert sources["move.move_time_s"] == "[[cycle]] first move (cycle[0].time_s)"
+    assert sources["drive.overall_length_m"] == "spec (required)"
+    assert sources["drive.screw_length_m"] == "not given (drive.overall_length_m is)"
+    assert sources["load.mass_max_kg"] == "spec (required)"
+    assert sources["load.friction_coefficient"] == "spec"
+
+
+def test_a_cycle_spec_that_also_gives_the_stroke_says_so():
+    doc = {"move": {"stroke_m": 0.25}, "load": {"mass_min_kg": 1.0, "mass_max_kg": 2.0},
+           "drive": {"screw_length_m": 0.5},
+           "cycle": [{"type": "dwell", "time_s": 0.2},
+                     {"type": "move", "time_s": 0.4, "stroke_m": 0.2, "direction": 1}]}
+    sources = _appendix_sources(sizing_spec_from_dict(doc))
+    assert sources["move.stroke_m"] == "spec (required)"
+    assert sources["move.move_time_s"] == "[[cycle]] first move (cycle[1].time_s)"
+    assert sources["drive.overall_length_m"] == "not given (drive.screw_length_m is)"
+
+
+def test_a_spec_without_cycle_gave_its_required_keys():
+    sources = _appendix_sources(sizing_spec_from_dict(BASE))
+    for key in REQUIRED:
+        assert sources[key] == "spec (required)"

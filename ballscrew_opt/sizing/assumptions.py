@@ -90,6 +90,46 @@ def optional_keys() -> list[str]:
     return out
 
 
+def required_keys() -> list[str]:
+    """Dotted names of every key without a default (and of :data:`REQUIRED_KEYS`)."""
+    optional = set(optional_keys())
+    return [f"{section}.{f.name}" for section, cls in SECTIONS.items()
+            for f in dataclasses.fields(cls) if f"{section}.{f.name}" not in optional]
+
+
+#: The other of the two screw lengths (a file gives one).
+_OTHER_LENGTH = {"drive.screw_length_m": "drive.overall_length_m",
+                 "drive.overall_length_m": "drive.screw_length_m"}
+#: The [[cycle]] key a [move] key is filled in from when the file has a cycle.
+_CYCLE_KEY = {"move.stroke_m": "stroke_m", "move.move_time_s": "time_s"}
+
+
+def required_source(spec: SizingSpec, key: str) -> str:
+    """Where a required key's value comes from, in words.
+
+    ``"spec (required)"`` when the file gave it (or a spec built in Python holds it);
+    for ``move.stroke_m`` and ``move.move_time_s`` of a ``[[cycle]]`` file that left
+    them out, the first move of the cycle (``"[[cycle]] first move (cycle[0].stroke_m)"``);
+    for the screw length the file did not give, ``"not given (drive.overall_length_m
+    is)"``.
+    """
+    value = _value(spec, key)
+    given = (value is not None if spec.given_keys is None else key in spec.given_keys)
+    if given:
+        return "spec (required)"
+    if key in _CYCLE_KEY and spec.cycle is not None:
+        first = next(i for i, seg in enumerate(spec.cycle) if seg.is_move)
+        return f"[[cycle]] first move (cycle[{first}].{_CYCLE_KEY[key]})"
+    if key in _OTHER_LENGTH and value is None:
+        return f"not given ({_OTHER_LENGTH[key]} is)"
+    return "spec (required)"
+
+
+def required_sources(spec: SizingSpec) -> dict[str, str]:
+    """:func:`required_source` of every required key, by dotted name."""
+    return {key: required_source(spec, key) for key in required_keys()}
+
+
 def _value(spec: SizingSpec, key: str) -> Any:
     section, name = key.split(".")
     return getattr(getattr(spec, section), name)

@@ -128,6 +128,9 @@ class SizingResult:
 
         Keys: ``spec``, ``assumptions`` (every optional key of the spec with its value,
         unit and source, :func:`ballscrew_opt.sizing.assumptions.assumptions`),
+        ``required_sources`` (where each required key's value comes from: the spec,
+        the first move of a ``[[cycle]]``, or not given,
+        :func:`ballscrew_opt.sizing.assumptions.required_sources`),
         ``checks``, ``candidates``, ``feasible``, ``objective``, ``best``,
         ``rejected_count``, ``rejected``, ``failure_summary``, ``infeasible_reason``
         and, when the result carries it, ``design`` (``smallest_motor``,
@@ -141,13 +144,14 @@ class SizingResult:
         with_design : bool
             Include ``design`` (when the result has one).
         """
-        from ballscrew_opt.sizing.assumptions import assumptions
+        from ballscrew_opt.sizing.assumptions import assumptions, required_sources
 
         n = len(self.passes)
         rejected = np.flatnonzero(~self.passes)
         out: dict[str, Any] = {
             "spec": spec_summary(self.spec),
             "assumptions": assumptions(self.spec),
+            "required_sources": required_sources(self.spec),
             "checks": {c: CHECK_DESCRIPTIONS[c] for c in CHECKS},
             "candidates": n,
             "feasible": int(self.passes.sum()),

@@ -555,9 +555,9 @@ def sizing_spec_from_dict(data: dict[str, Any], source: str | None = None) -> Si
             raise SpecError("`move.dwell_s` does not apply with a [[cycle]] (give the dwells "
                             'as [[cycle]] segments with type = "dwell")')
         parts["cycle"] = cycle
+    # Only the keys the file wrote: `move.stroke_m` and `move.move_time_s` a [[cycle]]
+    # filled in from its first move are not "given" (assumptions.required_sources).
     given = frozenset(f"{section}.{key}" for section in SECTIONS for key in data.get(section, {}))
-    if "cycle" in parts:
-        given = given | {"move.stroke_m", "move.move_time_s"}
     return SizingSpec(**parts, title=title, source=source, given_keys=given)
 
 

@@ -60,6 +60,7 @@ def sizing_data(sizing_path: Path, spec, motors, screws):
     data = {
         "spec": {**summary["spec"], "source": display_path(sizing_path)},
         "assumptions": summary.get("assumptions", []),
+        "required_sources": summary.get("required_sources", {}),
         "candidates": summary["candidates"],
         "feasible": summary["feasible"],
         "objective": summary["objective"],
@@ -280,7 +281,8 @@ def appendix_blocks(data: dict, titles: dict) -> list[Block]:
     if not sizing:
         return []
     spec = sizing["spec"]
-    source = {a["key"]: a["source"] for a in sizing.get("assumptions", [])}
+    source = {**sizing.get("required_sources", {}),
+              **{a["key"]: a["source"] for a in sizing.get("assumptions", [])}}
     rows = []
     for section in ("move", "load", "drive", "margins"):
         for key, value in spec[section].items():
@@ -289,8 +291,9 @@ def appendix_blocks(data: dict, titles: dict) -> list[Block]:
     return [
         heading(2, titles["sizing_spec"]),
         Paragraph(f"Every value of `{spec['source']}` as the sizing used it; \"from\" "
-                  "says whether the spec gave it, a command-line option did, or the "
-                  "default was assumed. Units are in the key names."),
+                  "says whether the spec gave it, a command-line option did, the first "
+                  "move of its `[[cycle]]` did, or the default was assumed. Units are in "
+                  "the key names."),
         Table(("section", "key", "value", "from"), tuple(rows),
               align=("l", "l", "r", "l")),
     ]
