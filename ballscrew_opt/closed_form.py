@@ -22,7 +22,8 @@ eqs (24)-(25) keep their form with u_max - D replaced by the drive room
 u_max - eta - D - c_max - L_max (:attr:`Envelope.drive_room`). A
 torque-speed curve adds the conditions at the profile's peak speed (the
 triangle's envelope is linear in v on each half, the curve concave), solved by
-bisection (binding ``"torque_speed"``).
+bisection (binding ``"torque_speed"`` when, and only when, the curve asks for a longer
+time than eqs (24)-(26) and the velocity limit).
 """
 
 from __future__ import annotations
@@ -176,10 +177,13 @@ def closed_form_arrival(problem: Problem, feedback_margin: float | None = None) 
             r, p.beta_max, p.alpha_max, forward.drive_room, forward.brake_room, v_max
         )
     )
-    t_min = max(t_h, t_l, t_v)
-    t_curve = _curve_time(forward, r, t_min) if forward.curve is not None else 0.0
-    if t_curve > t_min:
-        t_min = t_curve
+    t_flat = max(t_h, t_l, t_v)
+    t_curve = _curve_time(forward, r, t_flat) if forward.curve is not None else 0.0
+    # The curve binds only when it asks for more time than the flat limits and the
+    # velocity limit: _curve_time returns t_flat itself when the triangle of t_flat
+    # already fits the curve.
+    curve_binds = t_curve > t_flat
+    t_min = t_curve if curve_binds else t_flat
     a = 4.0 * r / t_min**2
     # Eqs (17)-(20): the envelope along the profile is linear in t on each half,
     # so its extremes lie at t = 0, t_b -/+ 0 and t_f; ask the envelope there.
@@ -193,7 +197,7 @@ def closed_form_arrival(problem: Problem, feedback_margin: float | None = None) 
     else:
         names = {"drive": "u_min", "brake": "u_max"}
     binding = (
-        "torque_speed" if t_min == t_curve else
+        "torque_speed" if curve_binds else
         "velocity" if t_min == t_v else names["drive"] if t_min == t_h else names["brake"]
     )
     return ClosedFormResult(

@@ -161,3 +161,39 @@ def test_required_input_with_margin_and_bad_values(paper_problem):
         required_input(20 * math.pi, plant, 0.0)
     with pytest.raises(InfeasibleError, match="velocity_max_rad_s"):
         required_input(20 * math.pi, plant, 0.1, velocity_max_rad_s=300.0)
+
+
+# --- which limit binds under a torque-speed curve (issue 18 item 9.5) -------------------
+#: The paper's rig (t_hmin = 0.6787 s, peak 2 r / t = 185.2 rad/s) under three curves.
+HIGH_CURVE = ((0.0, 5.0), (300.0, 5.0), (400.0, 4.0))  # 5 V beyond the peak speed
+LOW_CURVE = ((0.0, 5.0), (150.0, 5.0), (400.0, 2.0))  # 4.58 V at 185 rad/s: binds
+
+
+@pytest.mark.parametrize(("curve", "v_max", "binding"), [
+    (HIGH_CURVE, 100.0, "velocity"),  # t_v = 2 r / 100 = 1.2566 s, 5 V at 100 rad/s
+    (HIGH_CURVE, math.inf, "u_max"),  # the curve is the flat 5 V up to the peak
+    (LOW_CURVE, math.inf, "torque_speed"),
+    (LOW_CURVE, 100.0, "velocity"),  # at 100 rad/s the curve is still 5 V
+])
+def test_the_curve_binds_only_when_it_asks_for_more_time(paper_problem, curve, v_max, binding):
+    flat = closed_form_arrival(vary(paper_problem, limits={"velocity_max_rad_s": v_max}))
+    res = closed_form_arrival(vary(paper_problem, input={"torque_speed": curve},
+                                   limits={"velocity_max_rad_s": v_max}))
+    assert res.binding == binding and res.message == f"t_min set by {binding}"
+    if binding == "torque_speed":
+        assert res.t_min_s > flat.t_min_s
+    else:  # the curve changes nothing: the flat limits' time and binding
+        assert res.t_min_s == flat.t_min_s and flat.binding == binding
+
+
+def test_table_20kg_curve_is_bound_by_its_velocity_limit():
+    from conftest import ROOT
+
+    from ballscrew_opt import load_problem
+
+    problem = load_problem(ROOT / "problems" / "table_20kg_curve.toml")
+    res = closed_form_arrival(problem)
+    # 2 r / v_max = 2 x 314.159 / 366 = 1.71672 s; the curve gives 1.82 N m at 366 rad/s,
+    # far above the 0.30 N m the triangle asks there
+    assert res.binding == "velocity"
+    assert res.t_min_s == pytest.approx(2 * problem.move.distance_rad / 366.0, rel=EXACT)
