@@ -171,16 +171,19 @@ def describe_plan(trajectory: Trajectory) -> dict[str, Any]:
         ``kind``; ``phases`` (list of dicts with ``name``, ``start_s``, ``end_s``
         and the law of the phase); ``switch_times_s`` (interior times where the
         law changes: the bang-bang switches, or for a piecewise plan the knots
-        where the jerk or acceleration changes sign).
+        where the jerk or acceleration changes sign). The exact plan under a
+        torque-speed curve has one phase per edge piece ridden and
+        ``knot_times_s`` (:func:`_piecewise_description`).
     """
-    from ballscrew_opt.planning.exact import BangBangTrajectory
+    from ballscrew_opt.planning.exact import BangBangTrajectory, PiecewiseBangBangTrajectory
 
     tf = trajectory.duration_s
     if isinstance(trajectory, BangBangTrajectory):
         mv, d = trajectory.move, trajectory.direction
         t1, t2 = mv.accelerate_end_s, mv.brake_start_s
         acc, brk = mv.accelerate, mv.brake
-        law = "a = direction * (a0 - k |v|)"
+        # a0 signed (the direction's), v signed: a reverse move's edges are mirrored
+        law = "a = a0 - k v"
         phases = [{"name": "accelerate", "start_s": 0.0, "end_s": t1, "law": law,
                    "a0_rad_s2": d * acc.a0_rad_s2, "k_per_s": acc.k_per_s}]
         if mv.cruises:
@@ -191,6 +194,8 @@ def describe_plan(trajectory: Trajectory) -> dict[str, Any]:
         switches = [t1, t2] if mv.cruises else [t2]
         return {"kind": "bang-bang (exact)", "direction": d, "phases": phases,
                 "switch_times_s": switches}
+    if isinstance(trajectory, PiecewiseBangBangTrajectory):
+        return _piecewise_description(trajectory)
     if isinstance(trajectory, TriangularProfile):
         tb, acc = trajectory.switch_time_s, trajectory.acceleration_rad_s2
         return {"kind": "triangular (paper eq 8)", "phases": [
@@ -216,6 +221,59 @@ def describe_plan(trajectory: Trajectory) -> dict[str, Any]:
                 "rows": int(trajectory.t_s.size), "source": trajectory.source,
                 "phases": [], "switch_times_s": []}
     return {"kind": type(trajectory).__name__, "phases": [], "switch_times_s": []}
+
+
+#: The law of a piece of the exact plan under a torque-speed curve (signed a0, v0, v).
+PIECE_LAW = "a = a0 + slope (v - v0)"
+
+
+def _piecewise_description(trajectory) -> dict[str, Any]:
+    """The exact plan under a torque-speed curve: one phase per edge piece ridden.
+
+    Each piece of the envelope's edge (:class:`ballscrew_opt.envelope.EdgePiece`) is a
+    linear law of the speed, so on it a = a0 + slope (v - v0) with v0 the (signed)
+    velocity at the piece's slower end (where an accelerating phase starts and a
+    braking phase ends) and a0 the acceleration at v0; the cruise holds
+    v = v_max. ``switch_times_s`` are the bang-bang switches (end of accelerating,
+    start of braking), ``knot_times_s`` the times where the plan passes from one
+    piece to the next within a phase (a knot of the curve, or where the edge's
+    limiting term changes).
+    """
+    mv, d = trajectory.move, trajectory.direction
+    t1, t2, tf = mv.accelerate_end_s, mv.brake_start_s, mv.t_f_s
+    acc, brk = mv.accelerate, mv.brake
+
+    def piece(name, start, end, v0, a0, slope):
+        return {"name": name, "start_s": float(start), "end_s": float(end),
+                "law": PIECE_LAW, "v0_rad_s": float(v0), "a0_rad_s2": float(a0),
+                "slope_per_s": float(slope)}
+
+    phases, knots = [], []
+    # accelerating: time from rest; a = d (rate0 + slope (|v| - v0))
+    ridden = [i for i in range(len(acc.t0)) if i == 0 or acc.t0[i] < t1]
+    for n, i in enumerate(ridden):
+        end = min(acc.t0[i + 1], t1) if i + 1 < len(acc.t0) else t1
+        phases.append(piece(f"accelerate {n + 1}", acc.t0[i], end, d * acc.v0[i],
+                            d * acc.rate0[i], acc.slope[i]))
+        if n:
+            knots.append(float(acc.t0[i]))
+    if mv.cruises:
+        phases.append({"name": "cruise", "start_s": float(t1), "end_s": float(t2),
+                       "law": "v = v_max", "velocity_rad_s": d * mv.peak_velocity_rad_s})
+    # braking: the table runs in time to go (tf - t); the deceleration is
+    # rate0 + slope (|v| - v0), so a = -d rate0 - slope (v - d v0)
+    to_go = tf - t2
+    ridden = [j for j in range(len(brk.t0)) if j == 0 or brk.t0[j] < to_go]
+    for n, j in enumerate(reversed(ridden)):
+        start = tf - (min(brk.t0[j + 1], to_go) if j + 1 < len(brk.t0) else to_go)
+        phases.append(piece(f"brake {n + 1}", start, tf - brk.t0[j], d * brk.v0[j],
+                            -d * brk.rate0[j], -brk.slope[j]))
+        if n:
+            knots.append(float(start))
+    switches = [float(t1), float(t2)] if mv.cruises else [float(t2)]
+    return {"kind": "piecewise bang-bang (exact, under the torque-speed curve)",
+            "direction": d, "phases": phases, "switch_times_s": switches,
+            "knot_times_s": sorted(knots)}
 
 
 def _csv_text(columns: dict[str, np.ndarray]) -> str:
@@ -275,9 +333,9 @@ def export_plan(problem: Problem, path: str | Path, trajectory: Trajectory,
 
 
 def _method_of(trajectory: Trajectory) -> str:
-    from ballscrew_opt.planning.exact import BangBangTrajectory
+    from ballscrew_opt.planning.exact import PiecewiseBangBangTrajectory
 
-    if isinstance(trajectory, BangBangTrajectory):
+    if isinstance(trajectory, PiecewiseBangBangTrajectory):  # flat limits or a curve
         return "exact"
     if isinstance(trajectory, PiecewiseConstantJerk):
         return "casadi-jerk-limited"

@@ -112,6 +112,65 @@ def test_json_holds_the_columns_and_the_analytic_description(exported, paper_pro
     assert plan["rows"] == len(document["columns"]["t_s"])
 
 
+def _check_phases_describe_the_plan(plan: dict, trajectory) -> None:
+    """The phases tile [0, t_f] and each law gives the plan's own acceleration inside it."""
+    phases = plan["phases"]
+    assert phases and phases[0]["start_s"] == 0.0 and phases[-1]["end_s"] == trajectory.duration_s
+    for before, after in itertools.pairwise(phases):
+        assert before["end_s"] == after["start_s"] and before["end_s"] > before["start_s"]
+    for phase in phases:
+        t = np.linspace(phase["start_s"], phase["end_s"], 9)[1:-1]
+        s = trajectory.sample(t)
+        if phase["law"] == "v = v_max":
+            np.testing.assert_allclose(s.velocity_rad_s, phase["velocity_rad_s"], rtol=1e-12)
+            continue
+        if "slope_per_s" in phase:  # a0 + slope (v - v0), exact plan under a curve
+            law = phase["a0_rad_s2"] + phase["slope_per_s"] * (s.velocity_rad_s - phase["v0_rad_s"])
+        else:  # a0 - k v, exact plan between straight edges
+            law = phase["a0_rad_s2"] - phase["k_per_s"] * s.velocity_rad_s
+        scale = np.max(np.abs(s.acceleration_rad_s2))
+        np.testing.assert_allclose(s.acceleration_rad_s2, law, rtol=0, atol=1e-9 * scale)
+
+
+CURVE_FILE = ROOT / "problems" / "table_20kg_curve.toml"
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_exact_plan_under_a_curve_exports_its_pieces(tmp_path, reverse):
+    problem = load_problem(CURVE_FILE)
+    if reverse:
+        problem = dataclasses.replace(problem, move=dataclasses.replace(
+            problem.move, distance_rad=-problem.move.distance_rad))
+    exact = solve_exact(problem)
+    path = export_plan(problem, tmp_path / "plan.json", exact.trajectory)
+    plan = json.loads(path.read_text(encoding="utf-8"))["plan"]
+    assert plan["method"] == "exact"
+    assert plan["kind"] == "piecewise bang-bang (exact, under the torque-speed curve)"
+    # table_20kg_curve: the knee at 314.16 rad/s is passed on both edges, then a cruise
+    # at the 366 rad/s velocity limit
+    assert [p["name"] for p in plan["phases"]] == ["accelerate 1", "accelerate 2", "cruise",
+                                                    "brake 1", "brake 2"]
+    assert plan["switch_times_s"] == [exact.details["accelerate_end_s"],
+                                      exact.details["switch_time_s"]]
+    assert [p["v0_rad_s"] for p in plan["phases"] if "v0_rad_s" in p] == pytest.approx(
+        [0.0, 314.16, 314.16, 0.0] if not reverse else [0.0, -314.16, -314.16, 0.0])
+    assert plan["knot_times_s"] == [plan["phases"][1]["start_s"], plan["phases"][4]["start_s"]]
+    _check_phases_describe_the_plan(plan, exact.trajectory)
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_exact_plan_between_straight_edges_laws_hold_both_ways(tmp_path, paper_problem, reverse):
+    problem = paper_problem
+    if reverse:
+        problem = dataclasses.replace(problem, move=dataclasses.replace(
+            problem.move, distance_rad=-problem.move.distance_rad))
+    exact = solve_exact(problem)
+    path = export_plan(problem, tmp_path / "plan.json", exact.trajectory)
+    plan = json.loads(path.read_text(encoding="utf-8"))["plan"]
+    assert plan["phases"][0]["law"] == "a = a0 - k v"
+    _check_phases_describe_the_plan(plan, exact.trajectory)
+
+
 def test_export_refuses_to_overwrite_without_force(tmp_path, paper_problem):
     path = tmp_path / "plan.csv"
     path.write_text("keep me", encoding="utf-8")
