@@ -47,8 +47,12 @@ def figures(run: Run) -> None:
     else:
         plans = {"closed form": closed.trajectory(), "time-optimal (exact)": exact.trajectory}
         title = "Closed-form and time-optimal plans: profiles and input envelope"
+    from ballscrew_opt.solving import PLAN_EXACT, plan_method
+
+    # the exact plan is the one the closed loop follows, unless a jerk limit is set
+    followed = "time-optimal (exact)" if plan_method(run.problem) == PLAN_EXACT else None
     run.images["profiles.png"] = figure_png(plot_profiles(
-        plans, Envelope.from_problem(run.problem), title))
+        plans, Envelope.from_problem(run.problem), title, followed=followed))
 
 
 def blocks(data: dict, titles: dict) -> list[Block]:
