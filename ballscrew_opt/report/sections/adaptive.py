@@ -297,9 +297,10 @@ def blocks(data: dict, titles: dict) -> list[Block]:
         Figure(
             ADAPTIVE_FIGURE,
             "Box-centre plant: left, the prior box (grey), the consistent set after each move "
-            "(filled, zoomed in the inset) and the box the next move is planned on (dashed), "
-            "the true plant (+); right, the planned time of each move and its settling time "
-            "against the plant's own robust optimum and the fixed robust plan.",
+            "(filled) and the box the next move is planned on (dashed), the true plant (+), "
+            "the zoomed region outlined; middle, the sets after move 1 on, zoomed; right, the "
+            "planned time of each move and its settling time against the plant's own robust "
+            "optimum and the fixed robust plan.",
             "consistent sets and planned times"),
         Figure(
             ADAPTIVE_BOX_FIGURE,
