@@ -19,6 +19,7 @@ from typing import Any
 
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.spec import (
+    DEFAULTED_CONTROLLER_KEYS,
     AxisData,
     ControllerSettings,
     InputLimits,
@@ -228,17 +229,26 @@ def problem_from_dict(data: dict[str, Any], source: str | None = None) -> Proble
         parts["plant"] = plant_from_axis(axis)
     lead_m = axis.lead_m if axis is not None else rig.lead_m
     parts["move"] = _build_move(parts["move"], lead_m)
+    # A key [controller] leaves out (or the whole section) takes the default it has
+    # when the section is absent, and so does `input.feedback_margin`: a section
+    # giving only the sample time must not set eta, phi and the plan margin to 0.
     controller_defaulted = "controller" not in data
-    plan_margin_defaulted = False
-    if controller_defaulted:
-        parts["controller"] = default_controller(parts["input"], rig.encoder_counts_per_rev)
-        if "feedback_margin" not in data["input"]:
-            margin = default_plan_margin(parts["input"])
-            parts["input"] = dataclasses.replace(parts["input"], feedback_margin=margin)
-            plan_margin_defaulted = True
+    given = {} if controller_defaulted else {
+        f.name: getattr(parts["controller"], f.name)
+        for f in dataclasses.fields(ControllerSettings) if f.name in data["controller"]}
+    left_out = () if controller_defaulted else tuple(
+        key for key in DEFAULTED_CONTROLLER_KEYS if key not in given)
+    if controller_defaulted or left_out:
+        parts["controller"] = default_controller(parts["input"], rig.encoder_counts_per_rev,
+                                                 given)
+    plan_margin_defaulted = "feedback_margin" not in data["input"]
+    if plan_margin_defaulted:
+        margin = default_plan_margin(parts["input"])
+        parts["input"] = dataclasses.replace(parts["input"], feedback_margin=margin)
     return Problem(
         **parts, title=title, source=source, axis=axis,
         controller_defaulted=controller_defaulted, plan_margin_defaulted=plan_margin_defaulted,
+        controller_keys_defaulted=left_out,
     )
 
 
@@ -268,22 +278,34 @@ def _build_move(table: _MoveTable, lead_m: float | None) -> Move:
 
 
 def controller_defaults_note(problem: Problem) -> str | None:
-    """One line saying which controller defaults a problem uses, or None if it has [controller].
+    """One line saying which controller defaults a problem uses, or None if it uses none.
 
-    For ``bsopt solve`` and reports: the values are in the problem's input unit.
+    For ``bsopt solve`` and reports: the values are in the problem's input unit. A
+    file without [controller] lists every default; a [controller] that leaves keys
+    out (or a file without ``input.feedback_margin``) lists the defaults it took.
     """
-    if not problem.controller_defaulted:
-        return None
     c = problem.controller
     unit = _input_unit(problem)
-    text = (
-        f"no [controller] in the file: defaults c = {c.c:g} 1/s, sample time "
-        f"{c.sample_time_s * 1e3:g} ms, reaching margin eta = {c.reaching_margin:.4g} {unit}, "
-        f"boundary layer phi = {c.boundary_layer_rad_s:.4g} rad/s"
-    )
+    text = {
+        "c": f"c = {c.c:g} 1/s",
+        "sample_time_s": f"sample time {c.sample_time_s * 1e3:g} ms",
+        "reaching_margin": f"reaching margin eta = {c.reaching_margin:.4g} {unit}",
+        "boundary_layer_rad_s": f"boundary layer phi = {c.boundary_layer_rad_s:.4g} rad/s",
+    }
+    if problem.controller_defaulted:
+        items = [text[key] for key in DEFAULTED_CONTROLLER_KEYS]
+        head = "no [controller] in the file: defaults "
+    else:
+        keys = problem.controller_keys_defaulted
+        items = [text[key] for key in keys]
+        parts = ([f"[controller] leaves out {', '.join(keys)}"] if keys else []) + (
+            ["[input] leaves out feedback_margin"] if problem.plan_margin_defaulted else [])
+        if not parts:
+            return None
+        head = "; ".join(parts) + ": defaults "
     if problem.plan_margin_defaulted:
-        text += f", plan margin {problem.input.feedback_margin:.4g} {unit}"
-    return text + " (docs/problem_files.md)"
+        items.append(f"plan margin {problem.input.feedback_margin:.4g} {unit}")
+    return head + ", ".join(items) + " (docs/problem_files.md)"
 
 
 def _input_unit(problem: Problem) -> str:
@@ -484,6 +506,8 @@ def problem_digest(problem: Problem) -> str:
     content = dataclasses.asdict(problem)
     content.pop("title", None)
     content.pop("source", None)
+    if not content.get("controller_keys_defaulted"):  # added later: absent when empty
+        content.pop("controller_keys_defaulted", None)
     for section, keys in _DIGEST_OMIT_AT_DEFAULT.items():  # digests of older files still hold
         values = content.get(section)
         if isinstance(values, dict):

@@ -142,6 +142,7 @@ def _box_origin(problem: Problem) -> dict[str, Any]:
         "axis_parts": box.get("parts"),
         "controller_defaulted": problem.controller_defaulted,
         "plan_margin_defaulted": problem.plan_margin_defaulted,
+        "controller_keys_defaulted": list(problem.controller_keys_defaulted),
         "reaching_margin": problem.controller.reaching_margin,
         "boundary_layer_rad_s": problem.controller.boundary_layer_rad_s,
         "controller_note": controller_defaults_note(problem),

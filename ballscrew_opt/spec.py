@@ -504,8 +504,8 @@ DEFAULT_REACHING_MARGIN_FRACTION = 0.02
 DEFAULT_BAND_COUNTS = 10.0
 DEFAULT_BAND_REV = 0.01
 #: Planner margin = this fraction of the half-range (0.2 V on +-5 V), used when the
-#: file has neither [controller] nor `input.feedback_margin`: twice eta, so that
-#: the plan plus the reaching margin stays inside the limits.
+#: file has no `input.feedback_margin` (with or without [controller]): twice eta, so
+#: that the plan plus the reaching margin stays inside the limits.
 DEFAULT_PLAN_MARGIN_FRACTION = 0.04
 
 
@@ -516,8 +516,15 @@ def default_band_rad(encoder_counts_per_rev: float | None = None) -> float:
     return DEFAULT_BAND_COUNTS * 2.0 * math.pi / encoder_counts_per_rev
 
 
+#: The [controller] keys whose default :func:`default_controller` sets (the others,
+#: ``smc_gain_kd`` and ``gsmc_lambda_per_s``, keep the dataclass defaults): a file's
+#: [controller] that leaves one out gets the same default (problem_io).
+DEFAULTED_CONTROLLER_KEYS = ("c", "sample_time_s", "reaching_margin", "boundary_layer_rad_s")
+
+
 def default_controller(
-    limits: InputLimits, encoder_counts_per_rev: float | None = None
+    limits: InputLimits, encoder_counts_per_rev: float | None = None,
+    given: dict | None = None,
 ) -> ControllerSettings:
     """The controller of a problem file without [controller] (see the DEFAULT_* constants).
 
@@ -527,14 +534,21 @@ def default_controller(
         Sets the scale of the reaching margin (input units).
     encoder_counts_per_rev : float, optional
         ``rig.encoder_counts_per_rev``; sets the boundary layer (:func:`default_band_rad`).
+    given : dict, optional
+        The keys a file's [controller] gives; the others take the defaults above,
+        the boundary layer phi = c x band with the file's c when it gives one (the
+        rule that keeps the error at rest inside the band).
     """
+    given = dict(given or {})
     half_range = 0.5 * (limits.u_max - limits.u_min)
-    return ControllerSettings(
-        c=DEFAULT_C_PER_S,
-        sample_time_s=DEFAULT_SAMPLE_TIME_S,
-        reaching_margin=DEFAULT_REACHING_MARGIN_FRACTION * half_range,
-        boundary_layer_rad_s=DEFAULT_C_PER_S * default_band_rad(encoder_counts_per_rev),
-    )
+    c = given.get("c", DEFAULT_C_PER_S)
+    values = {
+        "c": DEFAULT_C_PER_S,
+        "sample_time_s": DEFAULT_SAMPLE_TIME_S,
+        "reaching_margin": DEFAULT_REACHING_MARGIN_FRACTION * half_range,
+        "boundary_layer_rad_s": c * default_band_rad(encoder_counts_per_rev),
+    }
+    return ControllerSettings(**{**values, **given})
 
 
 def default_plan_margin(limits: InputLimits) -> float:
@@ -806,7 +820,11 @@ class Problem:
         True when the file has no [controller] (``controller`` holds the defaults).
     plan_margin_defaulted : bool
         True when ``input.feedback_margin`` is :func:`default_plan_margin` because
-        the file has neither [controller] nor ``input.feedback_margin``.
+        the file has no ``input.feedback_margin``.
+    controller_keys_defaulted : tuple of str
+        The keys of :data:`DEFAULTED_CONTROLLER_KEYS` a file's [controller] left out,
+        which hold :func:`default_controller`'s values (empty without [controller]:
+        then ``controller_defaulted`` says all are defaults).
     """
 
     move: Move
@@ -820,6 +838,7 @@ class Problem:
     axis: AxisData | None = None
     controller_defaulted: bool = False
     plan_margin_defaulted: bool = False
+    controller_keys_defaulted: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         c_max = self.plant.coulomb_max

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -37,7 +38,8 @@ def test_default_problem_has_the_papers_values(paper_problem):
 
 def test_minimal_file_takes_defaults(tmp_path):
     p = load_problem(write_problem(tmp_path, MINIMAL_TOML))
-    assert p.input.feedback_margin == 0.0
+    # no input.feedback_margin: the default plan margin, 4 % of the 5 V half-range
+    assert p.input.feedback_margin == pytest.approx(0.2, rel=1e-12)
     assert math.isinf(p.limits.velocity_max_rad_s)
     assert p.rig.lead_m is None
 
@@ -304,17 +306,79 @@ def test_a_given_feedback_margin_is_kept_without_controller(tmp_path):
     assert p.input.feedback_margin == 0.0
 
 
-def test_a_controller_section_behaves_as_before(tmp_path, paper_problem):
-    p = load_problem(write_problem(tmp_path, MINIMAL_TOML))
+def test_a_full_controller_section_is_taken_as_written(tmp_path, paper_problem):
+    text = _replace(MINIMAL_TOML, "sample_time_s = 0.905e-3\n", "sample_time_s = 0.905e-3\n"
+                    "reaching_margin = 0.0\nboundary_layer_rad_s = 0.0\n")
+    text = _replace(text, "u_max = 5.0", "u_max = 5.0\nfeedback_margin = 0.0")
+    p = load_problem(write_problem(tmp_path, text))
     assert not p.controller_defaulted and not p.plan_margin_defaulted
+    assert p.controller_keys_defaulted == ()
     c = p.controller
     assert (c.c, c.sample_time_s, c.reaching_margin, c.boundary_layer_rad_s) == (
         7.3787, 0.905e-3, 0.0, 0.0)
     assert p.input.feedback_margin == 0.0
-    assert not paper_problem.controller_defaulted
-    # a partial [controller] takes the per-key defaults (c 30 1/s, 1 ms; eta, phi 0)
-    partial = MINIMAL_TOML.replace("c = 7.3787\nsample_time_s = 0.905e-3\n", "smc_gain_kd = 0.1\n")
-    q = load_problem(write_problem(tmp_path, partial))
-    assert (q.controller.c, q.controller.sample_time_s, q.controller.reaching_margin) == (
-        30.0, 1e-3, 0.0)
-    assert not q.controller_defaulted and q.input.feedback_margin == 0.0
+    from ballscrew_opt.problem_io import controller_defaults_note
+
+    assert controller_defaults_note(p) is None
+    # the shipped paper files give every key: the paper's eq (4) as printed
+    assert not paper_problem.controller_defaulted and not paper_problem.plan_margin_defaulted
+    assert paper_problem.controller_keys_defaulted == ()
+    assert controller_defaults_note(paper_problem) is None
+
+
+# --- a [controller] that leaves keys out (issue 18 item 9.9) ------------------------------
+def test_a_controller_with_only_the_sample_time_takes_every_other_default(tmp_path):
+    text = MINIMAL_TOML.replace("c = 7.3787\nsample_time_s = 0.905e-3\n",
+                                "sample_time_s = 0.5e-3\n")
+    p = load_problem(write_problem(tmp_path, text))
+    none = load_problem(write_problem(
+        tmp_path, MINIMAL_TOML.replace("[controller]\nc = 7.3787\nsample_time_s = 0.905e-3\n",
+                                       ""), "none.toml"))
+    # by hand, +-5 V, no encoder: eta = 2 % of 5 V = 0.1 V, phi = 30 1/s x 1 % of a
+    # revolution = 30 x 0.0628319 = 1.884956 rad/s, plan margin 4 % of 5 V = 0.2 V
+    c = p.controller
+    assert c.sample_time_s == 0.5e-3 and c.c == 30.0
+    assert c.reaching_margin == pytest.approx(0.1, rel=1e-12)
+    assert c.boundary_layer_rad_s == pytest.approx(1.884956, rel=1e-6)
+    assert p.input.feedback_margin == pytest.approx(0.2, rel=1e-12)
+    # ... the values a file without [controller] gets, but for the sample time it gives
+    assert dataclasses.replace(c, sample_time_s=1e-3) == none.controller
+    assert p.input.feedback_margin == none.input.feedback_margin
+    assert not p.controller_defaulted and p.plan_margin_defaulted
+    assert p.controller_keys_defaulted == ("c", "reaching_margin", "boundary_layer_rad_s")
+    from ballscrew_opt.problem_io import controller_defaults_note
+
+    assert controller_defaults_note(p) == (
+        "[controller] leaves out c, reaching_margin, boundary_layer_rad_s; [input] leaves "
+        "out feedback_margin: defaults c = 30 1/s, reaching margin eta = 0.1 u, boundary "
+        "layer phi = 1.885 rad/s, plan margin 0.2 u (docs/problem_files.md)")
+
+
+def test_a_full_controller_without_feedback_margin_says_so(tmp_path):
+    from ballscrew_opt.problem_io import controller_defaults_note
+
+    text = _replace(MINIMAL_TOML, "sample_time_s = 0.905e-3\n", "sample_time_s = 0.905e-3\n"
+                    "reaching_margin = 0.0\nboundary_layer_rad_s = 0.0\n")
+    p = load_problem(write_problem(tmp_path, text))
+    assert p.controller_keys_defaulted == () and p.plan_margin_defaulted
+    assert controller_defaults_note(p) == (
+        "[input] leaves out feedback_margin: defaults plan margin 0.2 u (docs/problem_files.md)")
+
+
+def test_a_partial_controller_keeps_what_it_gives(tmp_path):
+    # c given: phi = c x band with the file's c (the error at rest stays in the band);
+    # eta given 0 stays 0; input.feedback_margin given stays
+    text = MINIMAL_TOML.replace("c = 7.3787\nsample_time_s = 0.905e-3\n",
+                                "c = 80.0\nreaching_margin = 0.0\nsmc_gain_kd = 0.1\n")
+    text = _replace(text, "u_max = 5.0", "u_max = 5.0\nfeedback_margin = 0.3")
+    p = load_problem(write_problem(tmp_path, text + "[rig]\nencoder_counts_per_rev = 4000\n"))
+    c = p.controller
+    assert (c.c, c.reaching_margin, c.smc_gain_kd, c.sample_time_s) == (80.0, 0.0, 0.1, 1e-3)
+    assert c.boundary_layer_rad_s == pytest.approx(80 * 10 * 2 * math.pi / 4000, rel=1e-15)
+    assert p.input.feedback_margin == 0.3 and not p.plan_margin_defaulted
+    assert p.controller_keys_defaulted == ("sample_time_s", "boundary_layer_rad_s")
+    from ballscrew_opt.problem_io import controller_defaults_note
+
+    assert controller_defaults_note(p) == (
+        "[controller] leaves out sample_time_s, boundary_layer_rad_s: defaults sample time "
+        "1 ms, boundary layer phi = 1.257 rad/s (docs/problem_files.md)")

@@ -169,3 +169,29 @@ def test_an_admissible_tuned_setting_keeps_its_words():
         "file has no [controller] section.")
     assert setting_origin(data, entry).startswith("The **tuned setting**: the problem file "
                                                   "has no [controller] section, so `bsopt tune`")
+
+
+# --- the problem section names the controller defaults a partial [controller] took --------
+def test_the_problem_section_says_which_controller_defaults_it_used(tmp_path):
+    from conftest import MINIMAL_TOML, write_problem
+
+    from ballscrew_opt import load_problem
+    from ballscrew_opt.problem_io import controller_defaults_note
+    from ballscrew_opt.report.registry import APPENDICES
+    from ballscrew_opt.report.sections.problem import blocks, problem_parameters
+
+    text = MINIMAL_TOML.replace("c = 7.3787\nsample_time_s = 0.905e-3\n",
+                                "sample_time_s = 0.5e-3\n")
+    problem = load_problem(write_problem(tmp_path, text))
+    data = {"problem": {"source": "p.toml", "parameters": problem_parameters(problem),
+                        "controller_defaulted": False,
+                        "controller_note": controller_defaults_note(problem)},
+            "comparison": {"paper_problem": False, "paper_shown": False}}
+    md = render_markdown(blocks(data, {**section_titles(False), **APPENDICES}))
+    assert ("Defaults used: the file's [controller] leaves out c, reaching_margin, "
+            "boundary_layer_rad_s; [input] leaves out feedback_margin: defaults c = 30 1/s, "
+            "reaching margin eta = 0.1 u, boundary layer phi = 1.885 rad/s, plan margin "
+            "0.2 u (docs/problem_files.md).") in md
+    rows = {r["key"]: r["value"] for r in data["problem"]["parameters"]}
+    assert rows["reaching_margin"] == pytest.approx(0.1) and rows["feedback_margin"] == (
+        pytest.approx(0.2))

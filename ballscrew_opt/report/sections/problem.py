@@ -14,7 +14,7 @@ import json
 import math
 from dataclasses import asdict, fields, is_dataclass
 
-from ballscrew_opt.problem_io import default_problem_path, load_problem
+from ballscrew_opt.problem_io import controller_defaults_note, default_problem_path, load_problem
 from ballscrew_opt.report.document import Block, Paragraph, Table
 from ballscrew_opt.report.section import Run, Section
 from ballscrew_opt.report.sections.reproducibility import display_path
@@ -106,6 +106,9 @@ def collect(run: Run) -> None:
         "title": problem.title, "source": display_path(run.problem_path),
         "digest": problem_digest(problem),
         "controller_defaulted": problem.controller_defaulted,
+        "controller_keys_defaulted": list(problem.controller_keys_defaulted),
+        "plan_margin_defaulted": problem.plan_margin_defaulted,
+        "controller_note": controller_defaults_note(problem),
         "axis_input": axis_input(problem),
         "parameters": problem_parameters(problem),
     }
@@ -140,8 +143,14 @@ def blocks(data: dict, titles: dict) -> list[Block]:
         derived = (" The box is derived from the file's physical description [axis] "
                    "(`ballscrew_opt.axis.axis_box`, the physics sizing uses; Appendix A "
                    "lists it).")
-    defaulted = (" The file has no [controller] section: the controller values are bsopt's "
-                 "defaults." if data["problem"].get("controller_defaulted") else "")
+    note = data["problem"].get("controller_note")
+    if data["problem"].get("controller_defaulted"):
+        defaulted = (" The file has no [controller] section: the controller values are "
+                     "bsopt's defaults.")
+    elif note:  # a [controller] (or [input]) that leaves keys to their defaults
+        defaulted = f" Defaults used: the file's {note}."
+    else:
+        defaulted = ""
     return [
         heading(2, titles["problem"]),
         Paragraph(
