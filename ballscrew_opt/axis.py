@@ -275,6 +275,26 @@ def gravity_load(load_mass_min_kg, load_mass_max_kg, lead_m, incline_deg, effici
         sign != 0)
 
 
+def guide_friction_load(force_n, lead_m, efficiency=1.0, gain_min=1.0, gain_max=1.0):
+    """The guides' Coulomb friction force as the plant's dry friction, per unit input.
+
+    The friction opposes the motion. Driving against it takes F l / (2 pi eta) at the
+    shaft; when it helps braking it gives eta F l / (2 pi) (the screw efficiency both
+    ways, as :func:`gravity_load`). The planners take ``coulomb_max`` from the drive
+    room and add ``coulomb_min`` to the brake room, so the interval is
+
+        coulomb_min = eta F l / (2 pi g_max),   coulomb_max = F l / (2 pi eta g_min).
+
+    Returns
+    -------
+    coulomb_min, coulomb_max : ndarray
+        ``plant.coulomb_min`` / ``_max``, input units (0 without friction).
+    """
+    torque = np.asarray(force_n, dtype=float) * np.asarray(lead_m, dtype=float) / (2 * math.pi)
+    eta = np.asarray(efficiency, dtype=float)
+    return eta * torque / np.asarray(gain_max), torque / (eta * np.asarray(gain_min))
+
+
 def feedforward_load(problem: Problem, direction: float) -> float:
     """The nominal constant load of a move, per unit input, for the feedforward.
 
@@ -442,9 +462,14 @@ def axis_parts(axis: AxisData) -> dict[str, float]:
     parts = {k: float(v) for k, v in box.items()}
     load_min, load_max = gravity_load(axis.load_mass_min_kg, axis.load_mass_max_kg, axis.lead_m,
                                       axis.incline_deg, axis.screw_efficiency, gain_min, gain_max)
+    coulomb_min, coulomb_max = guide_friction_load(axis.guide_friction_force_n, axis.lead_m,
+                                                   axis.screw_efficiency, gain_min, gain_max)
     parts.update(
         constant_load_min=float(load_min) + 0.0,  # + 0.0: no -0.0 in the file
         constant_load_max=float(load_max) + 0.0,
+        coulomb_min=float(coulomb_min),
+        coulomb_max=float(coulomb_max),
+        guide_friction_force_n=axis.guide_friction_force_n,
         incline_deg=axis.incline_deg,
         screw_efficiency=axis.screw_efficiency,
         rotor_inertia_kgm2=axis.rotor_inertia_kgm2,
@@ -472,7 +497,8 @@ def plant_from_axis(axis: AxisData) -> PlantBox:
     p = axis_parts(axis)
     try:
         return PlantBox(p["beta_min"], p["beta_max"], p["alpha_min"], p["alpha_max"],
-                        p["disturbance_max"], constant_load_min=p["constant_load_min"],
+                        p["disturbance_max"], coulomb_min=p["coulomb_min"],
+                        coulomb_max=p["coulomb_max"], constant_load_min=p["constant_load_min"],
                         constant_load_max=p["constant_load_max"])
     except SpecError as exc:
         raise SpecError(f"the box derived from [axis] is not valid: {exc}") from None

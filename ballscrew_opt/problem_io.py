@@ -483,7 +483,7 @@ def load_problem(path: str | Path | None = None) -> Problem:
 #: digest at their defaults so that those files still match their problems.
 _DIGEST_OMIT_AT_DEFAULT: dict[str, dict[str, float]] = {
     "plant": {"constant_load_min": 0.0, "constant_load_max": 0.0},
-    "axis": {"incline_deg": 0.0, "screw_efficiency": 0.9},
+    "axis": {"incline_deg": 0.0, "screw_efficiency": 0.9, "guide_friction_force_n": 0.0},
 }
 
 

@@ -679,8 +679,13 @@ class AxisData:
     amplifier_gain_min_a_v, amplifier_gain_max_a_v : float, A/V
     torque_gain_tolerance : float in [0, 1), default 0 (torque input only)
     disturbance_torque_nm : float, N m, >= 0, default 0
-        Bound on the disturbance torque at the shaft (Coulomb friction, preload
-        drag, process force).
+        Bound on the disturbance torque at the shaft, of either sign (preload drag,
+        process force, friction not given below).
+    guide_friction_force_n : float, N, >= 0, default 0
+        The guides' Coulomb friction force, a dry friction that opposes the motion
+        (known sign, unlike the disturbance): it becomes the plant's
+        ``coulomb_min``/``coulomb_max`` (:func:`ballscrew_opt.axis.guide_friction_load`,
+        through the screw efficiency and the gain range). 0: none.
     incline_deg : float, degrees in [-90, 90], default 0
         The axis's angle to the horizontal, positive when the positive direction
         climbs (90: vertical, positive up). Gravity then pulls the load down the
@@ -688,8 +693,8 @@ class AxisData:
         (:func:`ballscrew_opt.axis.gravity_load`, ``plant.constant_load_*``).
     screw_efficiency : float in (0, 1], default 0.9
         Ball-screw efficiency eta: lifting takes m g sin(i) l / (2 pi eta) at the
-        shaft, lowering gives back eta m g sin(i) l / (2 pi). Used only for the
-        gravity load.
+        shaft, lowering gives back eta m g sin(i) l / (2 pi). Used for the gravity
+        load and the guide friction.
     """
 
     SECTION: ClassVar[str] = "axis"
@@ -717,6 +722,7 @@ class AxisData:
     disturbance_torque_nm: float = 0.0
     incline_deg: float = 0.0
     screw_efficiency: float = 0.9
+    guide_friction_force_n: float = 0.0
 
     def __post_init__(self) -> None:
         s = self.SECTION
@@ -733,7 +739,7 @@ class AxisData:
                 raise SpecError(f"{_key(s, name)} ({_fmt(value)}) must be > 0")
         for name in ("load_mass_min_kg", "coupling_inertia_kgm2", "motor_damping_min_nms_rad",
                      "screw_damping_min_nms_rad", "guide_damping_min_ns_m",
-                     "disturbance_torque_nm"):
+                     "disturbance_torque_nm", "guide_friction_force_n"):
             value = getattr(self, name)
             if value < 0:
                 raise SpecError(f"{_key(s, name)} ({_fmt(value)}) must be >= 0")

@@ -32,7 +32,7 @@ UNITS = {
     "current_gain_min_a_v": "A/V", "current_gain_max_a_v": "A/V",
     "motor_power_w": "W", "lead_m": "m/rev", "screw_length_m": "m", "screw_diameter_m": "m",
     "nut_mass_kg": "kg", "encoder_counts_per_rev": "counts/rev", "dac_bits": "bits",
-    "incline_deg": "°",
+    "incline_deg": "°", "guide_friction_force_n": "N",
 }
 #: Keys without a unit: text, or ratios.
 UNITLESS = frozenset({"input", "inertia_tolerance", "torque_gain_tolerance", "screw_efficiency"})
@@ -73,7 +73,8 @@ MEANINGS = {
     "torque_gain_tolerance": "relative uncertainty of the torque gain (torque input)",
     "disturbance_torque_nm": "bound on the disturbance torque at the shaft",
     "incline_deg": "angle to the horizontal, > 0 when the positive direction climbs",
-    "screw_efficiency": "screw efficiency (for the gravity load)",
+    "screw_efficiency": "screw efficiency (for the gravity load and the guide friction)",
+    "guide_friction_force_n": "Coulomb friction force of the guides (a dry friction f_c)",
 }
 #: Units read off a key's name when UNITS does not list it (longest suffix first).
 UNIT_SUFFIXES = (

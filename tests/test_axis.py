@@ -277,3 +277,48 @@ def test_a_physical_axis_without_a_velocity_limit_is_warned_about(tmp_path):
     data = json.loads(CliRunner().invoke(app, ["solve", str(unlimited), "-m", "exact",
                                                 "--json"]).stdout)
     assert data["status"] == "optimal"
+
+
+# --- [axis] guide_friction_force_n: the guides' dry friction (issue 18 item 9.10) ---------
+def test_guide_friction_force_is_the_plants_dry_friction_by_hand(tmp_path):
+    # the 20 kg table with 20 N of guide friction: lead 10 mm, screw efficiency 0.9
+    # (default), gain 1 +- 0.10. F l / 2 pi = 20 x 0.01 / 2 pi = 0.0318310 N m;
+    # coulomb_max = 0.0318310 / (0.9 x 0.9) = 0.0392975, coulomb_min = 0.9 x 0.0318310 / 1.1
+    # = 0.02604354 (input units = N m of command)
+    text = (ROOT / TABLE_20KG).read_text(encoding="utf-8").replace(
+        "disturbance_torque_nm = 0.05",
+        "disturbance_torque_nm = 0.05\nguide_friction_force_n = 20.0")
+    path = tmp_path / "friction.toml"
+    path.write_text(text, encoding="utf-8")
+    p = load_problem(path)
+    torque = 20.0 * 0.01 / (2 * math.pi)
+    assert p.plant.coulomb_max == pytest.approx(torque / (0.9 * 0.9), rel=1e-12)
+    assert p.plant.coulomb_min == pytest.approx(0.9 * torque / 1.1, rel=1e-12)
+    assert p.plant.coulomb_max == pytest.approx(0.0392975, rel=1e-6)
+    assert p.plant.coulomb_min == pytest.approx(0.02604354, rel=1e-6)
+    # the rest of the box is the file's without the key; D unchanged (friction has its sign)
+    plain = load_problem(TABLE_20KG)
+    assert dataclasses.replace(p.plant, coulomb_min=0.0, coulomb_max=0.0) == plain.plant
+    parts = describe_box(p)["parts"]
+    assert parts["guide_friction_force_n"] == 20.0
+    assert parts["coulomb_max"] == p.plant.coulomb_max
+    # the key at its default 0 leaves the problem's digest as it was
+    from ballscrew_opt.problem_io import problem_digest
+
+    zero = tmp_path / "zero.toml"
+    zero.write_text(text.replace("guide_friction_force_n = 20.0", "guide_friction_force_n = 0.0"),
+                    encoding="utf-8")
+    assert problem_digest(load_problem(zero)) == problem_digest(plain)
+    assert problem_digest(p) != problem_digest(plain)
+
+
+def test_guide_friction_force_must_not_be_negative(tmp_path):
+    from ballscrew_opt.errors import SpecError
+
+    text = (ROOT / TABLE_20KG).read_text(encoding="utf-8").replace(
+        "disturbance_torque_nm = 0.05",
+        "disturbance_torque_nm = 0.05\nguide_friction_force_n = -1.0")
+    path = tmp_path / "bad.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(SpecError, match=r"`axis.guide_friction_force_n` \(-1.0\) must be >= 0"):
+        load_problem(path)

@@ -51,7 +51,9 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         "drive.buckling_length_m", "drive.buckling_fixity",
                         "drive.critical_speed_length_m", "drive.critical_speed_fixity",
                         "drive.screw_density_kg_m3", "drive.regen_energy_capacity_j",
-                        "drive.regen_power_capacity_w"}
+                        "drive.regen_power_capacity_w",
+                        # issue 18: the guide friction force (none: mu m g, as before)
+                        "load.guide_friction_force_n"}
     by_key = {a["key"]: a for a in assumptions(spec)}
     assert by_key["drive.inertia_tolerance"] == {
         "key": "drive.inertia_tolerance", "value": 0.2, "unit": "", "source": "spec"}
@@ -83,6 +85,7 @@ def test_zero_uncertainty_warning():
     for section, key, value in [("drive", "inertia_tolerance", 0.1),
                                 ("drive", "torque_gain_tolerance", 0.05),
                                 ("load", "friction_coefficient", 0.01),
+                                ("load", "guide_friction_force_n", 20.0),
                                 ("drive", "motor_damping_max_nms_rad", 1e-4),
                                 ("load", "external_force_n", 5.0),
                                 ("drive", "disturbance_torque_nm", 0.01),

@@ -290,3 +290,62 @@ def test_inertia_ratio_is_the_vendor_load_to_motor_ratio_by_hand():
     assert np.allclose(
         again.columns["load_inertia_kgm2"],
         again.columns["inertia_max_kgm2"] - again.candidates["rotor_inertia_kgm2"], rtol=1e-12)
+
+
+# --- the guides' friction force (issue 18 item 9.10) --------------------------------------
+def test_guide_friction_force_enters_d_by_hand():
+    # 30 N of guide friction on a vertical 10 kg axis, efficiency 0.9, no other load:
+    # D = F l / (2 pi eta) = 30 x 0.01 / (2 pi 0.9) = 0.0530516 N m (lead 10 mm),
+    # half of it on the 5 mm lead; mu m g would have given 0 here (mu = 0)
+    data = {**TOY_SPEC, "load": {**TOY_SPEC["load"], "orientation": "vertical",
+                                 "guide_friction_force_n": 30.0},
+            "drive": {**TOY_SPEC["drive"], "efficiency": 0.9}}
+    spec = sizing_spec_from_dict(data)
+    cands = candidate_grid(catalogue_from_text(MOTORS_CSV, "motors.csv"),
+                           catalogue_from_text(SCREWS_CSV, "screws.csv"))
+    ax = axis_arrays(spec, cands)
+    expected = 30.0 * cands["lead_m"] / (2 * math.pi * 0.9)
+    np.testing.assert_allclose(ax["disturbance_max"], expected, rtol=1e-12)
+    assert ax["disturbance_max"][cands["lead_m"] == 0.01][0] == pytest.approx(0.0530516, rel=1e-6)
+    np.testing.assert_allclose(ax["axial_force_const_n"], 30.0, rtol=1e-15)
+    # a constant force: the same for any carried mass (mu m g would scale with it)
+    light = axis_arrays(spec, cands, 2.0, 3.0)
+    np.testing.assert_array_equal(light["disturbance_max"], ax["disturbance_max"])
+    # the servo hold holds gravity and the external force, not the guide friction
+    gravity = 10 * 9.80665 * cands["lead_m"] / (2 * math.pi * 0.9)
+    np.testing.assert_allclose(ax["hold_torque"], gravity, rtol=1e-12)
+
+
+def test_guide_friction_force_equal_to_mu_m_g_sizes_the_same():
+    # problems/sizing_vertical_lift.toml: mu = 0.01 of 8 kg = 0.784532 N. The same force
+    # given as guide_friction_force_n gives the same columns, bit for bit up to rounding
+    # (the curve, the plan's signed RMS with t_ext0, the duty cycle's f_resist).
+    from ballscrew_opt.sizing.spec import read_toml
+
+    doc = read_toml("problems/sizing_vertical_lift.toml")
+    spec_mu = sizing_spec_from_dict(doc)
+    force = dict(doc, load={k: v for k, v in doc["load"].items() if k != "friction_coefficient"})
+    force["load"]["guide_friction_force_n"] = 0.01 * 8.0 * 9.80665
+    spec_f = sizing_spec_from_dict(force)
+    assert spec_f.load.guide_friction_n(8.0) == pytest.approx(spec_mu.load.guide_friction_n(8.0),
+                                                              rel=1e-15)
+    motors, screws = load_catalogues()
+    a, b = size_axis(spec_mu, motors, screws), size_axis(spec_f, motors, screws)
+    for key, column in a.columns.items():
+        if np.issubdtype(np.asarray(column).dtype, np.floating):
+            np.testing.assert_allclose(b.columns[key], column, rtol=1e-12, atol=1e-15,
+                                       err_msg=key)
+    np.testing.assert_array_equal(a.passes, b.passes)
+
+
+def test_guide_friction_force_and_coefficient_are_exclusive():
+    from ballscrew_opt.errors import SpecError
+
+    data = {**TOY_SPEC, "load": {**TOY_SPEC["load"], "friction_coefficient": 0.01,
+                                 "guide_friction_force_n": 30.0}}
+    with pytest.raises(SpecError, match="are both given; give one"):
+        sizing_spec_from_dict(data)
+    data["load"]["guide_friction_force_n"] = -1.0
+    data["load"]["friction_coefficient"] = 0.0
+    with pytest.raises(SpecError, match="guide_friction_force_n"):
+        sizing_spec_from_dict(data)

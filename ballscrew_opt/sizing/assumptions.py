@@ -29,6 +29,7 @@ UNITS: dict[str, str] = {
     "load.orientation": "",
     "load.external_force_n": "N",
     "load.friction_coefficient": "",
+    "load.guide_friction_force_n": "N",
     "load.guide_damping_min_ns_m": "N s/m",
     "load.guide_damping_max_ns_m": "N s/m",
     "drive.end_fixity": "",
@@ -67,7 +68,8 @@ UNITS: dict[str, str] = {
 #: Keys whose zero default means "no uncertainty" (checked by :func:`uncertainty_warning`).
 TOLERANCE_KEYS = ("drive.inertia_tolerance", "drive.torque_gain_tolerance")
 FRICTION_KEYS = (
-    "load.friction_coefficient", "load.guide_damping_max_ns_m", "drive.preload_n",
+    "load.friction_coefficient", "load.guide_friction_force_n", "load.guide_damping_max_ns_m",
+    "drive.preload_n",
     "drive.motor_damping_max_nms_rad", "drive.screw_damping_max_nms_rad",
 )
 DISTURBANCE_KEYS = ("load.external_force_n", "drive.disturbance_torque_nm")
@@ -189,7 +191,7 @@ def uncertainty_warning(spec: SizingSpec) -> str | None:
     the nominal one and every margin comes from the safety factors alone.
     """
     keys = TOLERANCE_KEYS + FRICTION_KEYS + DISTURBANCE_KEYS
-    if spec.load.orientation == "vertical" or any(_value(spec, k) != 0 for k in keys):
+    if spec.load.orientation == "vertical" or any((_value(spec, k) or 0) != 0 for k in keys):
         return None  # gravity on a vertical axis is a disturbance bound
     return (
         "the sizing spec states no uncertainty: " + ", ".join(f"`{k}`" for k in keys)

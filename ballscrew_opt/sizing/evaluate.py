@@ -160,15 +160,15 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
     m_hi = load.mass_max_kg if mass_max_kg is None else mass_max_kg
     lead = c["lead_m"]
     gain_min, gain_max = 1.0 - drive.torque_gain_tolerance, 1.0 + drive.torque_gain_tolerance
-    weight = m_hi * physics.GRAVITY_M_S2
     # Gravity is a known-sign constant load (the one formula, ballscrew_opt.axis), not
     # part of the symmetric disturbance bound: a vertical axis lifts on its forward
     # move and lowers on its back move, each planned with its own edges.
     load_min, load_max = gravity_load(m_lo, m_hi, lead, load.incline_deg, drive.efficiency,
                                       gain_min, gain_max)
-    # The unknown-sign part: guide friction, the external force, preload drag and the
-    # drive's disturbance torque (all bounded in magnitude, either sign).
-    const_force = load.external_force_n + load.friction_coefficient * weight
+    # The unknown-sign part: guide friction (load.guide_friction_force_n, else mu m g),
+    # the external force, preload drag and the drive's disturbance torque (all bounded
+    # in magnitude, either sign).
+    const_force = load.external_force_n + load.guide_friction_n(m_hi)
     load_torque = (
         physics.force_to_torque_nm(const_force, lead, drive.efficiency)
         + physics.preload_torque_nm(drive.preload_n, lead, c["nominal_diameter_m"])
@@ -453,7 +453,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         grav_n = weight if vertical else 0.0
         grav_torque = gain_min * ax["constant_load_max"]
         v_lin = v_peak * to_linear
-        f_resist = load.friction_coefficient * weight + load.external_force_n \
+        f_resist = load.guide_friction_n(m_hi) + load.external_force_n \
             + load.guide_damping_max_ns_m * v_lin
         f_ext = grav_n + s * f_resist  # force the screw must push with (+ = forward/up)
         t_ext = (grav_torque + s * physics.force_to_torque_nm(f_resist, lead, drive.efficiency)
@@ -491,7 +491,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
             # J^2 (integral of a dv) + 2 J (integral of c dv) + c0^2 T_p + 2 c0 b X_p
             # exactly, plus b^2 (integral of v^2 dt) bounded by b^2 v_pk X_p.
             t_ext0 = (grav_torque + s * physics.force_to_torque_nm(
-                load.friction_coefficient * weight + load.external_force_n,
+                load.guide_friction_n(m_hi) + load.external_force_n,
                 lead, drive.efficiency) + s * (preload_torque + drive.disturbance_torque_nm))
             c0, c_pk = s * t_ext0, s * t_ext  # in the move's own direction
             b_v = np.where(v_peak > 0, (c_pk - c0) / np.where(v_peak > 0, v_peak, 1.0), 0.0)

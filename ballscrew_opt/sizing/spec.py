@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.problem_io import build_document
 from ballscrew_opt.problem_io import read_toml as _read_toml
-from ballscrew_opt.sizing.physics import END_FIXITY
+from ballscrew_opt.sizing.physics import END_FIXITY, GRAVITY_M_S2
 
 ORIENTATIONS = ("horizontal", "vertical")
 PROFILES = ("plan", "trapezoid", "triangle")
@@ -184,7 +184,13 @@ class SizingLoad:
     external_force_n : float, N, >= 0
         Axial process force bound (acts either way).
     friction_coefficient : float, >= 0
-        Coulomb friction coefficient of the guide (force mu m g on the nut).
+        Coulomb friction coefficient of the guide (force mu m g on the nut, m the
+        largest mass of the move).
+    guide_friction_force_n : float, N, >= 0, optional
+        The guides' Coulomb friction force itself, a constant (the guide's normal
+        force is not the weight on a vertical axis or with preloaded blocks, so mu m g
+        is then wrong). Default None: ``friction_coefficient`` m g. Give one of the
+        two (:meth:`guide_friction_n`).
     guide_damping_min_ns_m, guide_damping_max_ns_m : float, N s/m
         Viscous coefficient of the guide (translational; reflected with (l/2pi)^2).
     """
@@ -195,11 +201,21 @@ class SizingLoad:
     orientation: str = "horizontal"
     external_force_n: float = 0.0
     friction_coefficient: float = 0.0
+    guide_friction_force_n: float | None = None
     guide_damping_min_ns_m: float = 0.0
     guide_damping_max_ns_m: float = 0.0
 
     def __post_init__(self) -> None:
         _positive(self, "mass_min_kg")
+        if self.guide_friction_force_n is not None:
+            _positive(self, "guide_friction_force_n", allow_zero=True)
+            if self.friction_coefficient != 0:
+                raise SpecError(
+                    f"{_key(self.SECTION, 'guide_friction_force_n')} "
+                    f"({self.guide_friction_force_n!r}) and "
+                    f"{_key(self.SECTION, 'friction_coefficient')} "
+                    f"({self.friction_coefficient!r}) are both given; give one (the force "
+                    "itself, or the coefficient of mu m g)")
         _order(self, "mass_min_kg", "mass_max_kg")
         if self.orientation not in ORIENTATIONS:
             raise SpecError(
@@ -211,6 +227,13 @@ class SizingLoad:
             allow_zero=True,
         )
         _order(self, "guide_damping_min_ns_m", "guide_damping_max_ns_m")
+
+    def guide_friction_n(self, mass_kg):
+        """The guides' Coulomb friction force for a carried mass, N (vectorised):
+        ``guide_friction_force_n`` when given, else ``friction_coefficient`` m g."""
+        if self.guide_friction_force_n is not None:
+            return self.guide_friction_force_n + 0.0 * mass_kg
+        return self.friction_coefficient * mass_kg * GRAVITY_M_S2
 
     @property
     def incline_deg(self) -> float:

@@ -260,6 +260,8 @@ def _assumed(item: dict) -> str:
     value = item["value"]
     if value is None and item["key"] == "drive.lead_m":
         return "none (every catalogue lead)"
+    if value is None and item["key"] == "load.guide_friction_force_n":
+        return "none (friction_coefficient × m g)"
     text = spec_value(value)
     numeric = isinstance(value, (int, float)) and math.isfinite(value)
     return f"{text} {item['unit']}" if numeric and item["unit"] else text
