@@ -525,8 +525,8 @@ DEFAULT_BAND_REV = 0.01
 #: axis. On the paper's rig (1000 counts, 20 mm lead) the 10 counts are larger.
 DEFAULT_BAND_TRAVEL_M = 10e-6
 #: Planner margin = this fraction of the half-range (0.2 V on +-5 V), used when the
-#: file has neither [controller] nor `input.feedback_margin`: twice eta, so that
-#: the plan plus the reaching margin stays inside the limits.
+#: file has no `input.feedback_margin` (with or without [controller]): twice eta, so
+#: that the plan plus the reaching margin stays inside the limits.
 DEFAULT_PLAN_MARGIN_FRACTION = 0.04
 
 
@@ -548,9 +548,15 @@ def default_band_rad(encoder_counts_per_rev: float | None = None,
     return max(candidates)
 
 
+#: The [controller] keys whose default :func:`default_controller` sets (the others,
+#: ``smc_gain_kd`` and ``gsmc_lambda_per_s``, keep the dataclass defaults): a file's
+#: [controller] that leaves one out gets the same default (problem_io).
+DEFAULTED_CONTROLLER_KEYS = ("c", "sample_time_s", "reaching_margin", "boundary_layer_rad_s")
+
+
 def default_controller(
     limits: InputLimits, encoder_counts_per_rev: float | None = None,
-    lead_m: float | None = None,
+    lead_m: float | None = None, given: dict | None = None,
 ) -> ControllerSettings:
     """The controller of a problem file without [controller] (see the DEFAULT_* constants).
 
@@ -561,14 +567,21 @@ def default_controller(
     encoder_counts_per_rev, lead_m : float, optional
         ``rig.encoder_counts_per_rev`` and the screw lead, m/rev; they set the
         boundary layer (:func:`default_band_rad`).
+    given : dict, optional
+        The keys a file's [controller] gives; the others take the defaults above,
+        the boundary layer phi = c x band with the file's c when it gives one (the
+        rule that keeps the error at rest inside the band).
     """
+    given = dict(given or {})
     half_range = 0.5 * (limits.u_max - limits.u_min)
-    return ControllerSettings(
-        c=DEFAULT_C_PER_S,
-        sample_time_s=DEFAULT_SAMPLE_TIME_S,
-        reaching_margin=DEFAULT_REACHING_MARGIN_FRACTION * half_range,
-        boundary_layer_rad_s=DEFAULT_C_PER_S * default_band_rad(encoder_counts_per_rev, lead_m),
-    )
+    c = given.get("c", DEFAULT_C_PER_S)
+    values = {
+        "c": DEFAULT_C_PER_S,
+        "sample_time_s": DEFAULT_SAMPLE_TIME_S,
+        "reaching_margin": DEFAULT_REACHING_MARGIN_FRACTION * half_range,
+        "boundary_layer_rad_s": c * default_band_rad(encoder_counts_per_rev, lead_m),
+    }
+    return ControllerSettings(**{**values, **given})
 
 
 def default_plan_margin(limits: InputLimits) -> float:
@@ -699,8 +712,13 @@ class AxisData:
     amplifier_gain_min_a_v, amplifier_gain_max_a_v : float, A/V
     torque_gain_tolerance : float in [0, 1), default 0 (torque input only)
     disturbance_torque_nm : float, N m, >= 0, default 0
-        Bound on the disturbance torque at the shaft (Coulomb friction, preload
-        drag, process force).
+        Bound on the disturbance torque at the shaft, of either sign (preload drag,
+        process force, friction not given below).
+    guide_friction_force_n : float, N, >= 0, default 0
+        The guides' Coulomb friction force, a dry friction that opposes the motion
+        (known sign, unlike the disturbance): it becomes the plant's
+        ``coulomb_min``/``coulomb_max`` (:func:`ballscrew_opt.axis.guide_friction_load`,
+        through the screw efficiency and the gain range). 0: none.
     incline_deg : float, degrees in [-90, 90], default 0
         The axis's angle to the horizontal, positive when the positive direction
         climbs (90: vertical, positive up). Gravity then pulls the load down the
@@ -708,8 +726,8 @@ class AxisData:
         (:func:`ballscrew_opt.axis.gravity_load`, ``plant.constant_load_*``).
     screw_efficiency : float in (0, 1], default 0.9
         Ball-screw efficiency eta: lifting takes m g sin(i) l / (2 pi eta) at the
-        shaft, lowering gives back eta m g sin(i) l / (2 pi). Used only for the
-        gravity load.
+        shaft, lowering gives back eta m g sin(i) l / (2 pi). Used for the gravity
+        load and the guide friction.
     """
 
     SECTION: ClassVar[str] = "axis"
@@ -737,6 +755,7 @@ class AxisData:
     disturbance_torque_nm: float = 0.0
     incline_deg: float = 0.0
     screw_efficiency: float = 0.9
+    guide_friction_force_n: float = 0.0
 
     def __post_init__(self) -> None:
         s = self.SECTION
@@ -753,7 +772,7 @@ class AxisData:
                 raise SpecError(f"{_key(s, name)} ({_fmt(value)}) must be > 0")
         for name in ("load_mass_min_kg", "coupling_inertia_kgm2", "motor_damping_min_nms_rad",
                      "screw_damping_min_nms_rad", "guide_damping_min_ns_m",
-                     "disturbance_torque_nm"):
+                     "disturbance_torque_nm", "guide_friction_force_n"):
             value = getattr(self, name)
             if value < 0:
                 raise SpecError(f"{_key(s, name)} ({_fmt(value)}) must be >= 0")
@@ -913,7 +932,11 @@ class Problem:
         True when the file has no [controller] (``controller`` holds the defaults).
     plan_margin_defaulted : bool
         True when ``input.feedback_margin`` is :func:`default_plan_margin` because
-        the file has neither [controller] nor ``input.feedback_margin``.
+        the file has no ``input.feedback_margin``.
+    controller_keys_defaulted : tuple of str
+        The keys of :data:`DEFAULTED_CONTROLLER_KEYS` a file's [controller] left out,
+        which hold :func:`default_controller`'s values (empty without [controller]:
+        then ``controller_defaulted`` says all are defaults).
     """
 
     move: Move
@@ -927,6 +950,7 @@ class Problem:
     axis: AxisData | None = None
     controller_defaulted: bool = False
     plan_margin_defaulted: bool = False
+    controller_keys_defaulted: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         c_max = self.plant.coulomb_max

@@ -51,7 +51,9 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         "drive.buckling_length_m", "drive.buckling_fixity",
                         "drive.critical_speed_length_m", "drive.critical_speed_fixity",
                         "drive.screw_density_kg_m3", "drive.regen_energy_capacity_j",
-                        "drive.regen_power_capacity_w"}
+                        "drive.regen_power_capacity_w",
+                        # issue 18: the guide friction force (none: mu m g, as before)
+                        "load.guide_friction_force_n"}
     by_key = {a["key"]: a for a in assumptions(spec)}
     assert by_key["drive.inertia_tolerance"] == {
         "key": "drive.inertia_tolerance", "value": 0.2, "unit": "", "source": "spec"}
@@ -83,6 +85,7 @@ def test_zero_uncertainty_warning():
     for section, key, value in [("drive", "inertia_tolerance", 0.1),
                                 ("drive", "torque_gain_tolerance", 0.05),
                                 ("load", "friction_coefficient", 0.01),
+                                ("load", "guide_friction_force_n", 20.0),
                                 ("drive", "motor_damping_max_nms_rad", 1e-4),
                                 ("load", "external_force_n", 5.0),
                                 ("drive", "disturbance_torque_nm", 0.01),
@@ -119,3 +122,55 @@ def test_encoder_rules():
                                         "whole number"):
         sizing_spec_from_dict(data)
     assert dataclasses.replace(SizingDrive(0.5), encoder_counts_per_rev=1000).encoder_counts_per_rev
+
+
+# --- where the required keys come from (issue 18 item 9.4) ------------------------------
+CYCLE_SPEC = "problems/sizing_vertical_lift_cycle.toml"
+
+
+def _appendix_sources(spec) -> dict[str, str]:
+    """The "from" column of the report's Appendix B, by dotted key."""
+    from ballscrew_opt.report.markdown import render_markdown
+    from ballscrew_opt.report.registry import APPENDICES
+    from ballscrew_opt.report.sections.sizing import appendix_blocks
+    from ballscrew_opt.sizing.assumptions import required_sources
+    from ballscrew_opt.sizing.result import spec_summary
+
+    data = {"sizing": {"spec": {**spec_summary(spec), "source": "spec.toml"},
+                       "assumptions": assumptions(spec),
+                       "required_sources": required_sources(spec)}}
+    md = render_markdown(appendix_blocks(data, APPENDICES))
+    rows = [line.split(" | ") for line in md.splitlines() if line.startswith("| ")][1:]
+    return {f"{r[0][2:]}.{r[1]}": r[3].rstrip(" |") for r in rows}
+
+
+def test_a_cycle_spec_does_not_claim_it_gave_the_stroke():
+    from conftest import ROOT
+
+    spec = load_sizing_spec(ROOT / CYCLE_SPEC)
+    assert spec.move.stroke_m == 0.3 and spec.move.move_time_s == 0.5  # from cycle[0]
+    assert "move.stroke_m" not in spec.given_keys
+    sources = _appendix_sources(spec)
+    assert sources["move.stroke_m"] == "[[cycle]] first move (cycle[0].stroke_m)"
+    assert sources["move.move_time_s"] == "[[cycle]] first move (cycle[0].time_s)"
+    assert sources["drive.overall_length_m"] == "spec (required)"
+    assert sources["drive.screw_length_m"] == "not given (drive.overall_length_m is)"
+    assert sources["load.mass_max_kg"] == "spec (required)"
+    assert sources["load.friction_coefficient"] == "spec"
+
+
+def test_a_cycle_spec_that_also_gives_the_stroke_says_so():
+    doc = {"move": {"stroke_m": 0.25}, "load": {"mass_min_kg": 1.0, "mass_max_kg": 2.0},
+           "drive": {"screw_length_m": 0.5},
+           "cycle": [{"type": "dwell", "time_s": 0.2},
+                     {"type": "move", "time_s": 0.4, "stroke_m": 0.2, "direction": 1}]}
+    sources = _appendix_sources(sizing_spec_from_dict(doc))
+    assert sources["move.stroke_m"] == "spec (required)"
+    assert sources["move.move_time_s"] == "[[cycle]] first move (cycle[1].time_s)"
+    assert sources["drive.overall_length_m"] == "not given (drive.screw_length_m is)"
+
+
+def test_a_spec_without_cycle_gave_its_required_keys():
+    sources = _appendix_sources(sizing_spec_from_dict(BASE))
+    for key in REQUIRED:
+        assert sources[key] == "spec (required)"
