@@ -994,8 +994,8 @@ class Problem:
             rad = default_band_rad(counts, lead)
             return SettlingBand(rad, lead, counts, "default")
         if not (math.isfinite(value) and value > 0):
-            raise SpecError(f"the settling band `{key}` ({_fmt(value)}) must be a finite "
-                            "number > 0")
+            raise SpecError(f"`{key}` ({_fmt(value)}) must be a finite number > 0 (the "
+                            "settling band)")
         if key == "band_m":
             if lead is None:
                 raise SpecError(f"a settling band in m ({_fmt(value)}) needs the screw lead: "
@@ -1009,8 +1009,8 @@ class Problem:
         else:
             rad = value
         if not (math.isfinite(rad) and rad > 0):
-            raise SpecError(f"the settling band `{key}` ({_fmt(value)}) gives {_fmt(rad)} rad; "
-                            "it must give a finite band > 0 rad")
+            raise SpecError(f"`{key}` ({_fmt(value)}) gives {_fmt(rad)} rad; the settling band "
+                            "must be finite and > 0 rad")
         return SettlingBand(rad, lead, counts, source)
 
     @property

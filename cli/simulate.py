@@ -211,7 +211,10 @@ def simulate(
              "tolerance_counts": ("--tolerance-counts", tolerance_counts),
              "counts": ("--tolerance-counts", tolerance_counts)}
     named = {k: flag for k, (flag, value) in flags.items() if value is not None}
-    named["band_m"] = named["band_rad"] = named["band_counts"] = named["band"] = "--band"
+    # the library's band keys, as the flag that gave them
+    named["band_m"] = "--band"
+    named["band_rad"] = "--tolerance-rad" if tolerance_rad is not None else "--band"
+    named["band_counts"] = "--tolerance-counts" if tolerance_counts is not None else "--band"
 
     def simulate_with(progress=None):
         with options_named(named):

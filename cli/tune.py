@@ -152,8 +152,11 @@ def tune(
         check_new_file(write, "--write", force)  # before any work
     from bsopt.common import options_named
 
-    with options_named({"band_m": "--band", "band_rad": "--band", "band_counts": "--band",
-                        "band": "--band"}):
+    with options_named({
+            "band_m": "--band",
+            "band_rad": "--tolerance-rad" if tolerance_rad is not None else "--band",
+            "band_counts": "--tolerance-counts" if tolerance_counts is not None else "--band",
+            "tolerance_rad": "--tolerance-rad", "tolerance_counts": "--tolerance-counts"}):
         settle = settling_band(problem, band, tolerance_rad, tolerance_counts)
 
     result = with_progress("tuning", lambda progress: run_tune(

@@ -101,11 +101,14 @@ def test_rig_problem_against_hand_calculation(results):
     assert doc["limits"]["velocity_max_rad_s"] == pytest.approx(0.8 * omega_c, rel=1e-12)
     assert doc["limits"]["velocity_max_rad_s"] == pytest.approx(289.49, abs=0.01)
     assert doc["move"]["distance_rad"] == pytest.approx(0.2 * 2 * math.pi / lead, rel=1e-15)
-    # The loader's defaults (ballscrew_opt.spec.default_controller), written out.
+    # The loader's defaults (ballscrew_opt.spec.default_controller), written out: phi =
+    # c x band, the band the larger of 10 counts of the 17-bit encoder (0.96 um at the
+    # 20 mm lead) and 10 um of travel, so 10 um = 2 pi 1e-5 / 0.02 rad.
+    assert 10 * 2 * math.pi / 2**17 < 2 * math.pi * 1e-5 / lead
     assert doc["controller"] == {"c": 30.0, "sample_time_s": 0.001,
                                  "reaching_margin": pytest.approx(0.02 * 0.56, rel=1e-15),
                                  "boundary_layer_rad_s": pytest.approx(
-                                     30.0 * 10 * 2 * math.pi / 2**17, rel=1e-15)}
+                                     30.0 * 2 * math.pi * 1e-5 / lead, rel=1e-15)}
     rig = doc["rig"]
     assert rig["lead_m"] == lead and rig["motor_power_w"] == 50.0
     assert rig["inertia_min_kgm2"] == pytest.approx(j_min, rel=1e-12)

@@ -307,10 +307,16 @@ def test_no_encoder_settles_into_one_percent_of_a_revolution(tmp_path):
     source = tmp_path / "no_encoder.toml"
     source.write_text(TABLE_AXIS.replace("[rig]\nencoder_counts_per_rev = 4000\n", ""),
                       encoding="utf-8")
+    # (neither an encoder nor a lead: 1 % of a revolution; with a lead it would be the
+    # larger of that and 10 um of nut travel)
     assert default_tolerance_rad(load_problem(source)) == pytest.approx(0.02 * math.pi)
     result = runner.invoke(app, ["tune", str(source), "--tolerance-counts", "10"])
     assert result.exit_code == 2
     assert "rig.encoder_counts_per_rev" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
-    with pytest.raises(SpecError, match="pass `tolerance_rad` instead"):
-        tune(load_problem(source))
+    # ... and tune takes that default band (no longer an error without an encoder)
+    from ballscrew_opt.studies.simulate import settling_band
+
+    band = settling_band(load_problem(source))
+    assert band.source == "default" and band.counts is None and band.metres is None
+    assert band.rad == pytest.approx(0.02 * math.pi)

@@ -145,6 +145,9 @@ def settling_band(problem: Problem, band=None, tolerance_rad: float | None = Non
     """
     from ballscrew_opt.spec import parse_band
 
+    for name, value in (("tolerance_rad", tolerance_rad), ("tolerance_counts", tolerance_counts)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise SpecError(f"`{name}` ({value!r}) must be a finite number > 0")
     given = {}
     if band is not None:
         given.update(parse_band(band))
