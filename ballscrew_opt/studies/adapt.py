@@ -31,6 +31,7 @@ import numpy as np
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.identification.bounds import (
     SIGN_VELOCITY_MIN_RAD_S,
+    START_ON_EDGE,
     Polygon,
     identify,
     move_constraints,
@@ -732,12 +733,16 @@ def adapt(
                            axis=0)
         counts = np.floor(hist.theta_rad[:-1] / q)
         counts[0] = 0.0
-        cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict)
+        # every move of this loop starts at theta = 0 exactly, on a count's edge (the
+        # identifier's default takes the start anywhere inside its count: issue 18)
+        cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict,
+                                start_offset_counts=START_ON_EDGE)
         ids = identify(cons, polys, clamps=[tuple(b[:4]) for b in boxes])
         if separate:  # (beta, alpha, f_c) on each polygon's box, |d| <= D (LPs per plant)
             # the simulator's friction is f_c sgn(theta') exactly (stiction, no smoothing)
             ids = [refine_friction(r, counts[:, i], hist.u_applied[:, i], ts, counts_rev,
-                                   pb.disturbance_max, boxes[i][4:6])
+                                   pb.disturbance_max, boxes[i][4:6],
+                                   start_offset_counts=START_ON_EDGE)
                    for i, r in enumerate(ids)]
         consistent[k] = [r.consistent for r in ids]
         polys = [r.polygon if r.consistent else polys[i] for i, r in enumerate(ids)]
