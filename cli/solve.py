@@ -289,22 +289,16 @@ def _check_export(path: Path, force: bool) -> None:
 def _plot(report, path: Path, force: bool = False) -> None:
     from ballscrew_opt.envelope import Envelope
     from ballscrew_opt.files import save_figure
-    from ballscrew_opt.report.figures_solve import plot_profiles
+    from ballscrew_opt.report.figures_solve import plot_profiles, solve_plot_plans
 
-    plans = {}
-    closed = report.results.get("closed_form")
-    if closed is not None and closed.success:
-        plans["paper (closed form)"] = closed.trajectory()
-    for name, label in (("casadi", "time-optimal (CasADi)"), ("exact", "time-optimal (exact)")):
-        result = report.results.get(name)
-        if result is not None and result.success:
-            plans[label] = result.trajectory
-            break
+    # every plan that ran, by method, the one export and simulate follow drawn heavier
+    plans, followed = solve_plot_plans(report)
     if not plans:
         return
     # The last panel is the (v, u) plane: the limits, the torque-speed curve and the
     # plans' (v, tau_h), (v, tau_l) paths under it (issue 10).
     fig = plot_profiles(plans, Envelope.from_problem(report.problem), report.problem.title,
-                        speed_plane=True, torque_speed=report.problem.input.torque_speed)
+                        speed_plane=True, torque_speed=report.problem.input.torque_speed,
+                        followed=followed)
     save_figure(fig, path, "--plot", force)  # no-replace link: a file made meanwhile stays
     typer.echo(f"wrote {path}", err=True)
