@@ -22,7 +22,7 @@ import warnings
 
 import typer
 from typer._click.exceptions import NoArgsIsHelpError
-from typer.core import TyperGroup
+from typer.core import TyperCommand, TyperGroup
 
 import bsopt
 from ballscrew_opt.errors import (
@@ -151,8 +151,25 @@ def _fail(message: str, code: int) -> int:
     return code
 
 
+def _plain_values(params: list) -> list:
+    """Plain option values are converted without pydantic (start-up, cli/_coerce.py)."""
+    from bsopt import _coerce
+
+    return _coerce.install(params)
+
+
+class BsoptCommand(TyperCommand):
+    """A TyperCommand whose plain option values skip typer's pydantic conversion."""
+
+    def get_params(self, ctx):  # noqa: D401 - click's signature
+        return _plain_values(super().get_params(ctx))
+
+
 class BsoptGroup(TyperGroup):
     """A TyperGroup whose errors are one line each, in CliRunner and in a shell."""
+
+    def get_params(self, ctx):  # noqa: D401 - click's signature
+        return _plain_values(super().get_params(ctx))
 
     def invoke(self, ctx):  # noqa: D401 - click's signature
         try:
@@ -267,24 +284,24 @@ def _register() -> None:
     # Command modules import only typer and the light parts of the library.
     from bsopt import solve
 
-    app.command("solve")(solve.solve)
+    app.command("solve", cls=BsoptCommand)(solve.solve)
     from bsopt import simulate, table1
 
-    app.command("simulate")(simulate.simulate)
-    app.command("table1")(table1.table1)
+    app.command("simulate", cls=BsoptCommand)(simulate.simulate)
+    app.command("table1", cls=BsoptCommand)(table1.table1)
     from bsopt import size
 
-    app.command("size")(size.size)
+    app.command("size", cls=BsoptCommand)(size.size)
     from bsopt import report
 
-    app.command("report")(report.report)
+    app.command("report", cls=BsoptCommand)(report.report)
     from bsopt import tune
 
-    app.command("tune")(tune.tune)
+    app.command("tune", cls=BsoptCommand)(tune.tune)
     from bsopt import adapt, identify
 
-    app.command("identify")(identify.identify)
-    app.command("adapt")(adapt.adapt)
+    app.command("identify", cls=BsoptCommand)(identify.identify)
+    app.command("adapt", cls=BsoptCommand)(adapt.adapt)
 
 
 _register()

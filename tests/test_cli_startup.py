@@ -101,3 +101,55 @@ def test_help_shows_flags_without_a_value_and_the_slope_defaults():
     assert "controller.reaching_margin (0 for the paper's rig)" in text
     assert "controller.boundary_layer_rad_s (0 for the paper's rig)" in text
     assert max(len(line) for line in result.stdout.splitlines()) <= 80
+
+
+def _typer_and_plain(param):
+    from typer._coercion import build_runtime_param
+
+    from bsopt._coerce import PlainRuntimeParam
+
+    descriptor = param.type_descriptor
+    plain = PlainRuntimeParam(parameter_info=descriptor.parameter_info,
+                              annotation=descriptor.annotation, descriptor=descriptor)
+    return build_runtime_param(descriptor), plain
+
+
+def _outcome(runtime, value, param, ctx):
+    try:
+        return "ok", runtime.coerce(value, param=param, ctx=ctx)
+    except Exception as exc:  # the message is part of what must not change
+        return type(exc).__name__, exc.format_message()
+
+
+def test_plain_option_values_equal_typers_conversion(tmp_path):
+    # every option of every command, fed values either path may take, against typer's
+    # own (pydantic) conversion: the same value of the same type, or the same error
+    import math
+
+    import typer.main
+
+    from bsopt.app import app
+
+    group = typer.main.get_command(app)
+    values = ["0", "7", "-3", "007", "+7", "1_000", " 7", "7.0", "1e9", "1E-3", ".5", "5.",
+              "-0", "-0.0", "2.5e+3", "inf", "nan", "abc", "", "1e400", "12345678901234567890",
+              "x.toml", str(tmp_path), str(tmp_path / "new.png"), "-", 3, 2.5, None]
+    checked = 0
+    for command in group.commands.values():
+        ctx = command.make_context(command.name, [], resilient_parsing=True)
+        for param in command.get_params(ctx):
+            if not hasattr(param, "type_descriptor") or param.type_descriptor.annotation is bool:
+                continue
+            typer_runtime, plain = _typer_and_plain(param)
+            multi = param.multiple or param.nargs == -1
+            for value in values:
+                given = (value, value) if multi and value is not None else value
+                expected = _outcome(typer_runtime, given, param, ctx)
+                got = _outcome(plain, given, param, ctx)
+                assert type(got[1]) is type(expected[1]), (command.name, param.name, value)
+                if isinstance(expected[1], float) and math.isnan(expected[1]):
+                    assert math.isnan(got[1])
+                else:
+                    assert got == expected, (command.name, param.name, value)
+                checked += 1
+    assert checked > 1000

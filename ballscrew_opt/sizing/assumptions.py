@@ -53,6 +53,7 @@ UNITS: dict[str, str] = {
     "drive.max_linear_speed_m_s": "m/s",
     "drive.lead_m": "m",
     "drive.encoder_counts_per_rev": "counts/rev",
+    "drive.motor_model": "",
     "margins.feedback_fraction": "",
     "margins.rms_torque_safety": "",
     "margins.inertia_ratio_max": "",

@@ -299,6 +299,28 @@ def screws_of_lead(screws: Catalogue, lead_m: float | None, key: str = "drive.le
     return screws.take(match)
 
 
+def motors_of_model(motors: Catalogue, model: str | None,
+                    key: str = "drive.motor_model") -> Catalogue:
+    """The motor row(s) of ``model`` (all of them when it is None).
+
+    Raises
+    ------
+    SpecError
+        No motor of the catalogue has that model; the message names a few it has.
+    """
+    if model is None:
+        return motors
+    if motors.kind != "motor":
+        raise ValueError("motors_of_model needs a motor catalogue")
+    match = np.array([m == model for m in motors.model])
+    if not match.any():
+        near = [m for m in motors.model if m.lower().startswith(model.lower()[:4])][:6]
+        some = ", ".join(near or list(motors.model[:6]))
+        raise SpecError(f"`{key}` ({model!r}) is no motor of {Path(motors.path).name}; it has "
+                        f"e.g. {some}")
+    return motors.take(match)
+
+
 #: Default torque-speed curve of a motor row without a confirmed one (documented in
 #: docs/sizing.md): the peak torque held up to the rated speed, then falling linearly
 #: to the rated torque at the maximum speed.
