@@ -167,3 +167,18 @@ def test_monte_carlo_plants_in_a_fresh_process():
     assert "Traceback" not in out.stderr + out.stdout
     assert out.returncode == 0, out.stderr
     assert "3 plants" in out.stdout
+
+
+def test_a_vertical_axis_identifies_with_gravity_as_a_known_load():
+    # problems/vertical_z_axis.toml: gravity L in [0.084, 0.156] N m, |d| <= 0.021 N m.
+    # Counted as part of |d| the logs are inconsistent (every move kept its prior box);
+    # as the known load it is, each log is consistent and the beta box narrows.
+    result = runner.invoke(app, ["adapt", "problems/vertical_z_axis.toml", "--moves", "2",
+                                 "--json"])
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert data["summary"]["inconsistent_logs"] == 0
+    assert data["summary"]["true_plant_inside_fraction"] == 1.0
+    prior, second = data["moves"][0]["box"], data["moves"][1]["box"]
+    width = lambda b: b["beta_max"] - b["beta_min"]  # noqa: E731
+    assert width(second) < 0.5 * width(prior)  # measured: 36 % of the prior's width

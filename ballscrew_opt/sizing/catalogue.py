@@ -299,26 +299,24 @@ def screws_of_lead(screws: Catalogue, lead_m: float | None, key: str = "drive.le
     return screws.take(match)
 
 
-def motors_of_model(motors: Catalogue, model: str | None,
-                    key: str = "drive.motor_model") -> Catalogue:
-    """The motor row(s) of ``model`` (all of them when it is None).
+def rows_of_model(catalogue: Catalogue, model: str | None, key: str) -> Catalogue:
+    """The row(s) of ``model`` (all of them when it is None): ``drive.motor_model``,
+    ``drive.screw_model``.
 
     Raises
     ------
     SpecError
-        No motor of the catalogue has that model; the message names a few it has.
+        No row of the catalogue has that model; the message names a few it has.
     """
     if model is None:
-        return motors
-    if motors.kind != "motor":
-        raise ValueError("motors_of_model needs a motor catalogue")
-    match = np.array([m == model for m in motors.model])
+        return catalogue
+    match = np.array([m == model for m in catalogue.model])
     if not match.any():
-        near = [m for m in motors.model if m.lower().startswith(model.lower()[:4])][:6]
-        some = ", ".join(near or list(motors.model[:6]))
-        raise SpecError(f"`{key}` ({model!r}) is no motor of {Path(motors.path).name}; it has "
-                        f"e.g. {some}")
-    return motors.take(match)
+        near = [m for m in catalogue.model if m.lower().startswith(model.lower()[:4])][:6]
+        some = ", ".join(near or list(catalogue.model[:6]))
+        raise SpecError(f"`{key}` ({model!r}) is no {catalogue.kind} of "
+                        f"{Path(catalogue.path).name}; it has e.g. {some}")
+    return catalogue.take(match)
 
 
 #: Default torque-speed curve of a motor row without a confirmed one (documented in

@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ballscrew_opt.errors import SpecError
-from ballscrew_opt.sizing.catalogue import Catalogue, motors_of_model, screws_of_lead
+from ballscrew_opt.sizing.catalogue import Catalogue, rows_of_model, screws_of_lead
 from ballscrew_opt.sizing.design import design_summary
 from ballscrew_opt.sizing.evaluate import candidate_grid, evaluate_candidates
 from ballscrew_opt.sizing.result import SizingResult
@@ -103,8 +103,8 @@ def size_axis(spec: SizingSpec, motors: Catalogue, screws: Catalogue,
 
     With ``drive.lead_m`` in the spec only the screws of that lead take part
     (:func:`~ballscrew_opt.sizing.catalogue.screws_of_lead`; SpecError if none has it),
-    with ``drive.motor_model`` only that motor
-    (:func:`~ballscrew_opt.sizing.catalogue.motors_of_model`).
+    with ``drive.motor_model`` / ``screw_model`` only that motor / screw
+    (:func:`~ballscrew_opt.sizing.catalogue.rows_of_model`).
     With ``design`` the result carries the continuous design of its best candidate
     (:func:`~ballscrew_opt.sizing.design.design_summary`), computed here so that
     ``to_dict`` only serialises.
@@ -112,7 +112,8 @@ def size_axis(spec: SizingSpec, motors: Catalogue, screws: Catalogue,
     import dataclasses
 
     screws = screws_of_lead(screws, spec.drive.lead_m)
-    motors = motors_of_model(motors, spec.drive.motor_model)
+    motors = rows_of_model(motors, spec.drive.motor_model, "drive.motor_model")
+    screws = rows_of_model(screws, spec.drive.screw_model, "drive.screw_model")
     result = evaluate_candidates(spec, candidate_grid(motors, screws), motors, screws, progress)
     if design:
         result = dataclasses.replace(result, design=design_summary(result))

@@ -289,10 +289,10 @@ class SizingDrive:
     lead_m : float or None, m/rev, default None
         A fixed screw lead (the screw is already chosen): only catalogue screws of
         this lead are candidates. None sizes over every lead of the catalogue.
-    motor_model : str or None, default None
-        A motor already chosen: only the motor catalogue's row of this model
+    motor_model, screw_model : str or None, default None
+        A motor (a screw) already chosen: only the catalogue's row of this model
         takes part (checked, ranked and written like any candidate). None: every
-        motor.
+        one.
     encoder_counts_per_rev : float, whole number > 0, default 131072 (17 bit)
         The motor encoder. Sizing does not use it; ``--write-problem`` writes it to
         ``rig.encoder_counts_per_rev``, where it sets the settling band of
@@ -325,6 +325,7 @@ class SizingDrive:
     lead_m: float | None = None
     encoder_counts_per_rev: float = DEFAULT_ENCODER_COUNTS_PER_REV
     motor_model: str | None = None
+    screw_model: str | None = None
 
     def __post_init__(self) -> None:
         s = self.SECTION
@@ -354,10 +355,11 @@ class SizingDrive:
         _positive(self, "screw_density_kg_m3", "max_linear_speed_m_s", "encoder_counts_per_rev")
         if self.lead_m is not None:
             _positive(self, "lead_m")
-        if self.motor_model is not None and (not isinstance(self.motor_model, str)
-                                             or not self.motor_model.strip()):
-            raise SpecError(f"{_key(s, 'motor_model')} ({self.motor_model!r}) must be a "
-                            "motor model of the catalogue (text)")
+        for name in ("motor_model", "screw_model"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, str) or not value.strip()):
+                raise SpecError(f"{_key(s, name)} ({value!r}) must be a model of the "
+                                "catalogue (text)")
         if self.encoder_counts_per_rev != int(self.encoder_counts_per_rev):
             raise SpecError(f"{_key(s, 'encoder_counts_per_rev')} "
                             f"({self.encoder_counts_per_rev!r}) must be a whole number")
@@ -539,7 +541,8 @@ SECTIONS: dict[str, type] = {
 REQUIRED_SECTIONS = ("move", "load", "drive")
 TEXT_KEYS = {("load", "orientation"), ("drive", "end_fixity"), ("drive", "buckling_fixity"),
              ("drive", "critical_speed_fixity"), ("move", "profile"), ("margins", "objective"),
-             ("margins", "torque_speed"), ("drive", "motor_model")}
+             ("margins", "torque_speed"), ("drive", "motor_model"),
+             ("drive", "screw_model")}
 #: Most segments a [[cycle]] may have.
 MAX_SEGMENTS = 64
 

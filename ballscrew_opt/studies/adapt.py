@@ -735,13 +735,15 @@ def adapt(
         counts[0] = 0.0
         # every move of this loop starts at theta = 0 exactly, on a count's edge (the
         # identifier's default takes the start anywhere inside its count: issue 18)
+        # the known constant load (gravity) is a term of its own, not part of |d|
+        load = (pb.constant_load_min, pb.constant_load_max)
         cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict,
-                                start_offset_counts=START_ON_EDGE)
+                                constant_load=load, start_offset_counts=START_ON_EDGE)
         ids = identify(cons, polys, clamps=[tuple(b[:4]) for b in boxes])
         if separate:  # (beta, alpha, f_c) on each polygon's box, |d| <= D (LPs per plant)
             # the simulator's friction is f_c sgn(theta') exactly (stiction, no smoothing)
             ids = [refine_friction(r, counts[:, i], hist.u_applied[:, i], ts, counts_rev,
-                                   pb.disturbance_max, boxes[i][4:6],
+                                   pb.disturbance_max, boxes[i][4:6], constant_load=load,
                                    start_offset_counts=START_ON_EDGE)
                    for i, r in enumerate(ids)]
         consistent[k] = [r.consistent for r in ids]
