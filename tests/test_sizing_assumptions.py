@@ -53,7 +53,9 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         "drive.screw_density_kg_m3", "drive.regen_energy_capacity_j",
                         "drive.regen_power_capacity_w",
                         # issue 18: the guide friction force (none: mu m g, as before)
-                        "load.guide_friction_force_n"}
+                        # and a motor or screw chosen beforehand (none: every one)
+                        "load.guide_friction_force_n", "drive.motor_model",
+                        "drive.screw_model"}
     by_key = {a["key"]: a for a in assumptions(spec)}
     assert by_key["drive.inertia_tolerance"] == {
         "key": "drive.inertia_tolerance", "value": 0.2, "unit": "", "source": "spec"}
