@@ -203,6 +203,7 @@ def simulate(
 
     limit_names = {"n": "--n" if plants == "monte-carlo" else "--plants", "horizon": "--horizon",
                    "substeps": "--substeps", "sample_time": "controller.sample_time_s",
+                   "quantise": "--quantise",
                    "no_limit": "--no-limit"}
     flags = {"c_per_s": ("--c", c), "reaching_margin": ("--eta", eta),
              "boundary_layer_rad_s": ("--phi", phi), "smc_gain_kd": ("--kd", kd),

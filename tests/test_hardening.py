@@ -369,3 +369,49 @@ def test_json_of_a_successful_run_is_untouched_by_the_contract():
     assert result.exit_code == 0 and result.stderr == ""
     assert json.loads(result.stdout)["time_optimal"]["exact"]["t_f_s"] == pytest.approx(
         0.414759, abs=1e-6)  # the paper's rig, README
+
+
+# --- issue 19 items 6 and 9: a traceback and an option that did nothing --------------------
+def _rig_file(tmp_path, name: str, old: str, new: str) -> str:
+    from tests.conftest import ROOT
+
+    text = (ROOT / "problems" / "choi_son_experiment.toml").read_text(encoding="utf-8")
+    assert old in text
+    path = tmp_path / name
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    return str(path)
+
+
+def test_tune_with_a_sample_time_too_long_for_the_move_says_so(tmp_path):
+    # sample_time_s = 0.5 s: c T_s <= 0.5 leaves c <= 1 1/s, below every searched slope
+    # (it was an IndexError in the search)
+    import re
+
+    from tests.conftest import ROOT
+
+    text = (ROOT / "problems" / "choi_son_experiment.toml").read_text(encoding="utf-8")
+    line = re.search(r"^sample_time_s = .*$", text, re.M).group(0)
+    path = _rig_file(tmp_path, "slow.toml", line, "sample_time_s = 0.5")
+    result = runner.invoke(app, ["tune", path])
+    assert result.exit_code == 3, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "`controller.sample_time_s` (0.5 s)" in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_quantise_without_encoder_or_dac_is_refused(tmp_path):
+    # --quantise with neither rig.encoder_counts_per_rev nor rig.dac_bits changed nothing
+    # and said nothing; now it is one line, exit 2, naming the flag and both keys
+    import re
+
+    from tests.conftest import ROOT
+
+    text = (ROOT / "problems" / "choi_son_experiment.toml").read_text(encoding="utf-8")
+    text = re.sub(r"^(encoder_counts_per_rev|dac_bits) = .*$\n", "", text, flags=re.M)
+    path = tmp_path / "plain.toml"
+    path.write_text(text, encoding="utf-8")
+    result = runner.invoke(app, ["simulate", str(path), "--quantise"])
+    assert result.exit_code == 2, result.stderr
+    line = result.stderr.strip()
+    assert line.startswith("bsopt: error: `--quantise` needs `rig.encoder_counts_per_rev`")
+    assert "`rig.dac_bits`" in line and len(line.splitlines()) == 1

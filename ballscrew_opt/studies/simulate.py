@@ -335,6 +335,11 @@ def simulate_problem(
 
     controller_class(controller)  # an unknown name fails before any work
     names = {**LIBRARY_LIMIT_NAMES, **(limit_names or {})}
+    if quantise and problem.rig.encoder_counts_per_rev is None and problem.rig.dac_bits is None:
+        # it would change nothing: refuse it rather than run the unquantised loop
+        raise SpecError(f"`{names.get('quantise', 'quantise')}` needs "
+                        "`rig.encoder_counts_per_rev` or `rig.dac_bits`; the problem gives "
+                        "neither, so there is nothing to quantise")
     n_plants = {"nominal": 1, "vertices": 24}.get(plants, n)
     kept = min(n_plants, history_plants)
     if limit:  # before any planning, and before the plants are drawn

@@ -639,6 +639,13 @@ def tune(
 
     coarse = list(itertools.product(*levels))
     n_coarse = sum(1 for p in coarse if lattice.setting(p) is not None)
+    if n_coarse == 0:  # every searched slope is above what the sample time allows
+        c_low = _round(COARSE_SLOPE[0] / t_f0)
+        raise InfeasibleError(
+            f"`controller.sample_time_s` ({ts:g} s) allows a sliding slope c of at most "
+            f"{_round(lattice.c_max):g} 1/s (c T_s <= {MAX_SLOPE_SAMPLES:g}), below the "
+            f"smallest the search tries for this {t_f0:.4g} s move ({c_low:g} 1/s): the "
+            "controller samples too slowly for the move")
     # at most: the coarse grid, 16 neighbours of `keep` settings per round, the verification
     estimate[0] = n_coarse + len(refine_steps) * MAX_ROUNDS_PER_STEP * keep * 16 + verify + 1
     evaluate(coarse)
