@@ -162,12 +162,20 @@ def test_a_cycle_spec_does_not_claim_it_gave_the_stroke():
 
 
 def test_a_cycle_spec_that_also_gives_the_stroke_says_so():
-    doc = {"move": {"stroke_m": 0.25}, "load": {"mass_min_kg": 1.0, "mass_max_kg": 2.0},
+    # [move]'s stroke beside a [[cycle]] must equal the first move's (issue 19 item 9:
+    # a different one was ignored by every check yet shown as the task)
+    doc = {"move": {"stroke_m": 0.2}, "load": {"mass_min_kg": 1.0, "mass_max_kg": 2.0},
            "drive": {"screw_length_m": 0.5},
            "cycle": [{"type": "dwell", "time_s": 0.2},
                      {"type": "move", "time_s": 0.4, "stroke_m": 0.2, "direction": 1}]}
     sources = _appendix_sources(sizing_spec_from_dict(doc))
     assert sources["move.stroke_m"] == "spec (required)"
+    other = {**doc, "move": {"stroke_m": 0.25}}
+    with pytest.raises(SpecError, match=r"`move.stroke_m` \(0.25\) differs from the first "
+                                        r"move of \[\[cycle\]\] \(`cycle\[1\].stroke_m` = 0.2\)"):
+        sizing_spec_from_dict(other)
+    with pytest.raises(SpecError, match=r"`move.move_time_s` \(0.5\) differs"):
+        sizing_spec_from_dict({**doc, "move": {"move_time_s": 0.5}})
     assert sources["move.move_time_s"] == "[[cycle]] first move (cycle[1].time_s)"
     assert sources["drive.overall_length_m"] == "not given (drive.screw_length_m is)"
 

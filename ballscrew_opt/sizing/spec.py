@@ -581,8 +581,18 @@ def sizing_spec_from_dict(data: dict[str, Any], source: str | None = None) -> Si
         data, SECTIONS, REQUIRED_SECTIONS, text_keys, kind=" of a sizing file"
     )
     if cycle is not None:
-        first = next(seg for seg in cycle if seg.is_move)
+        first_i, first = next((i, seg) for i, seg in enumerate(cycle) if seg.is_move)
         mv = parts["move"]
+        # [move]'s stroke and time would be ignored by every check beside a [[cycle]]
+        # (its segments are the moves), yet shown as the task: refuse a disagreement
+        for key, mine, theirs in (("stroke_m", mv.stroke_m, first.stroke_m),
+                                  ("move_time_s", mv.move_time_s, first.time_s)):
+            if mine is not None and mine != theirs:
+                name = "time_s" if key == "move_time_s" else key
+                raise SpecError(
+                    f"`move.{key}` ({mine!r}) differs from the first move of [[cycle]] "
+                    f"(`cycle[{first_i}].{name}` = {theirs!r}); with a [[cycle]] the moves "
+                    f"are its segments: remove `move.{key}` or make them equal")
         parts["move"] = dataclasses.replace(
             mv, stroke_m=first.stroke_m if mv.stroke_m is None else mv.stroke_m,
             move_time_s=first.time_s if mv.move_time_s is None else mv.move_time_s)
