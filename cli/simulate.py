@@ -50,9 +50,10 @@ def _summary_table(report, title: str) -> None:
     planned = report.planned_arrival_s
     runs = f"{summary['n_runs']} run{'s' if summary['n_runs'] != 1 else ''}"
     band = band_text(report.extra.get("band"), summary["tolerance_rad"])
+    # two short lines rather than one that wraps at the table's width
     table.caption = (
-        f"{runs}, band {band}; planned t_f = {fmt(planned, 6)} s" if math.isfinite(planned)
-        else f"{runs}, band {band}"
+        f"{runs}; planned t_f = {fmt(planned, 6)} s\nband {band}" if math.isfinite(planned)
+        else f"{runs}\nband {band}"
     )
     table_console().print(table)
     check = report.extra.get("plan_envelope")
