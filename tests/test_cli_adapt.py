@@ -182,3 +182,29 @@ def test_a_vertical_axis_identifies_with_gravity_as_a_known_load():
     prior, second = data["moves"][0]["box"], data["moves"][1]["box"]
     width = lambda b: b["beta_max"] - b["beta_min"]  # noqa: E731
     assert width(second) < 0.5 * width(prior)  # measured: 36 % of the prior's width
+
+
+@pytest.mark.parametrize("name", ["choi_son_experiment", "choi_son_dry_friction",
+                                  "vertical_z_axis", "table_20kg_curve"])
+def test_batched_own_optimum_equals_the_scalar_plan_per_box(name):
+    # adapt's own optima come from one batched solve (planning.exact.move_times); each
+    # equals the scalar planner on its box, up and down, with the problem's friction,
+    # load, curve and margin (measured equal to the last bit; 1e-12 allows a reorder)
+    import numpy as np
+
+    from ballscrew_opt import load_problem
+    from ballscrew_opt.simulation.plant import monte_carlo_plants
+    from ballscrew_opt.studies.adapt import robust_t_f_s, robust_times_s
+
+    problem = load_problem(f"problems/{name}.toml")
+    plants = monte_carlo_plants(problem, 12, seed=3)
+    p = problem.plant
+    columns = [plants.beta, plants.beta, plants.alpha, plants.alpha]
+    if p.coulomb_max:
+        columns += [np.full(12, p.coulomb_min), np.full(12, p.coulomb_max)]
+    boxes = np.column_stack(columns)
+    for direction in (1.0, -1.0):
+        batch = robust_times_s(problem, boxes, problem.input.feedback_margin, direction)
+        scalar = [robust_t_f_s(problem, tuple(b), problem.input.feedback_margin, direction)
+                  for b in boxes]
+        np.testing.assert_allclose(batch, scalar, rtol=1e-12)

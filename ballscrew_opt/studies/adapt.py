@@ -66,6 +66,43 @@ def robust_t_f_s(problem: Problem, box, margin: float, direction: float = 1.0) -
     return solve_exact(box_problem(problem, box, direction), margin).require().t_f_s
 
 
+def robust_times_s(problem: Problem, boxes, margin: float, direction: float = 1.0
+                   ) -> np.ndarray:
+    """t_f of the exact robust plan on each box, s, shape (n,), in one batched solve.
+
+    The batch of :func:`robust_t_f_s` (``planning.exact.move_times`` on the boxes as
+    PlantArrays, the problem's D, load, limits, curve and velocity limit, the margin
+    applied as :meth:`Envelope.from_problem` applies it); inf where a box has no plan.
+
+    Parameters
+    ----------
+    boxes : array_like, shape (n, 4) or (n, 6)
+        (beta_min, beta_max, alpha_min, alpha_max[, coulomb_min, coulomb_max]); with 4
+        columns the problem's friction interval.
+    """
+    from ballscrew_opt.envelope import Envelope
+    from ballscrew_opt.planning.exact import move_times
+    from ballscrew_opt.spec import PlantArrays
+
+    b = np.atleast_2d(np.asarray(boxes, dtype=float))
+    p = problem.plant
+    with_friction = b.shape[1] == 6
+    box = PlantArrays(
+        beta_min=b[:, 0], beta_max=b[:, 1], alpha_min=b[:, 2], alpha_max=b[:, 3],
+        disturbance_max=p.disturbance_max,
+        coulomb_min=b[:, 4] if with_friction else p.coulomb_min,
+        coulomb_max=b[:, 5] if with_friction else p.coulomb_max,
+        constant_load_min=p.constant_load_min, constant_load_max=p.constant_load_max)
+    env = Envelope.from_problem(problem, margin)
+    curve = env.curve
+    n = b.shape[0]
+    times = move_times(box, np.full(n, direction * problem.move.distance_rad), env.u_low,
+                       env.u_high, problem.limits.velocity_max_rad_s,
+                       None if curve is None else np.asarray(curve.speeds_rad_s),
+                       None if curve is None else np.asarray(curve.limits))
+    return np.asarray(times.t_f_s, dtype=float)
+
+
 def own_optimum_s(problem: Problem, beta: float, alpha: float, margin: float,
                   coulomb=None) -> float:
     """The robust optimum of the degenerate box {(beta, alpha)}: same D, same margin, s.
@@ -680,9 +717,10 @@ def adapt(
     d_id = identification_bound(problem)  # D (+ dry friction, as d): the polygon cut
     d_law = pb.disturbance_max if separate else d_id
     own_c = own_friction(problem, plants) if pb.has_coulomb else None
-    own = np.array([own_optimum_s(problem, float(b), float(a), later.plan_margin,
-                                  None if own_c is None else own_c[i])
-                    for i, (b, a) in enumerate(zip(plants.beta, plants.alpha, strict=True))])
+    # every plant's own optimum (its degenerate box) in one batched solve
+    own_boxes = np.column_stack([plants.beta, plants.beta, plants.alpha, plants.alpha]
+                                + ([] if own_c is None else [own_c[:, 0], own_c[:, 1]]))
+    own = robust_times_s(problem, own_boxes, later.plan_margin)
     prior_poly = Polygon.from_box(*prior)
     polys = [prior_poly] * n
     boxes = [prior + coulomb_prior if separate else prior] * n
