@@ -270,6 +270,17 @@ with open(out_path, "w", encoding="utf-8") as stream:
 """
 
 
+def _package_label(path: str, tree: Path) -> str:
+    """Which tree the imported ``ballscrew_opt`` came from, without this machine's paths
+    (the results file is committed): ``working tree: ballscrew_opt/__init__.py`` or
+    ``previous commit's tree: ...``; ``elsewhere`` when it is neither."""
+    where = "working tree" if tree == ROOT else "previous commit's tree"
+    try:
+        return f"{where}: {Path(path).resolve().relative_to(tree.resolve()).as_posix()}"
+    except ValueError:
+        return f"elsewhere (not {where}): {Path(path).name}"
+
+
 def run_one(name: str, quick: bool, tree: Path = ROOT, env: dict | None = None) -> dict:
     """Run ``tree/benchmarks/name.py``'s ``run()`` in a fresh interpreter (cwd ``tree``)."""
     bench_dir = tree / "benchmarks"
@@ -292,7 +303,7 @@ def run_one(name: str, quick: bool, tree: Path = ROOT, env: dict | None = None) 
                     "traceback": lines[-8:], "measured": measured}
         child = json.loads(out.read_text(encoding="utf-8"))  # NaN accepted, cleaned later
     return {"figures": child["figures"], "measured": measured, "wall_s": wall,
-            "quick_kwargs": child["kwargs"], "package": child["package"],
+            "quick_kwargs": child["kwargs"], "package": _package_label(child["package"], tree),
             "load_average_1min_before": load, "load_average_1min_after": load_after}
 
 
