@@ -18,21 +18,19 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from ballscrew_opt import load_problem  # noqa: E402
-from ballscrew_opt.closed_form import closed_form_arrival  # noqa: E402
-from ballscrew_opt.control import ImprovedGSMC  # noqa: E402
+# the same batch as bench_simulation's batch_10000 (problem, law, plants, band, horizon)
+from bench_simulation import HORIZON_S, _min_time, _setup  # noqa: E402
+
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate  # noqa: E402
-from ballscrew_opt.simulation.plant import monte_carlo_plants  # noqa: E402
 
 PLANTS = 10_000
-HORIZON_S = 1.2
 SUBSTEPS = 2
 #: bsopt's closed loop may take at most this many times the lean loop.
 TARGET_RATIO = 3.0
@@ -64,23 +62,11 @@ def lean_loop(beta, alpha, reference, sample_time_s: float, u_min: float, u_max:
     return th
 
 
-def _min_time(work, repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        work()
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
 def run(quick: bool = False) -> dict:
     """bsopt's 10,000-plant closed loop and the lean loop, interleaved; their ratio."""
     repeats = 2 if quick else 5
-    problem = load_problem()
-    trajectory = closed_form_arrival(problem).trajectory()
-    law = ImprovedGSMC.from_problem(problem, trajectory)
-    plants = monte_carlo_plants(problem, PLANTS, seed=0)
-    tol = 10 * 2 * np.pi / problem.rig.encoder_counts_per_rev
+    problem, law, plants, tol = _setup(PLANTS)
+    trajectory = law.reference
     options = SimulationOptions(HORIZON_S, substeps=SUBSTEPS)
     ts = problem.controller.sample_time_s
     samples = options.n_samples(ts)
