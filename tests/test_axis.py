@@ -280,16 +280,22 @@ def test_a_physical_axis_without_a_velocity_limit_is_warned_about(tmp_path):
 
 
 # --- [axis] guide_friction_force_n: the guides' dry friction (issue 18 item 9.10) ---------
+def _with_guide_friction(tmp_path, force_n: float):
+    """The 20 kg table's file with `axis.guide_friction_force_n = force_n`: (text, path)."""
+    text = (ROOT / TABLE_20KG).read_text(encoding="utf-8").replace(
+        "disturbance_torque_nm = 0.05",
+        f"disturbance_torque_nm = 0.05\nguide_friction_force_n = {force_n!r}")
+    path = tmp_path / "friction.toml"
+    path.write_text(text, encoding="utf-8")
+    return text, path
+
+
 def test_guide_friction_force_is_the_plants_dry_friction_by_hand(tmp_path):
     # the 20 kg table with 20 N of guide friction: lead 10 mm, screw efficiency 0.9
     # (default), gain 1 +- 0.10. F l / 2 pi = 20 x 0.01 / 2 pi = 0.0318310 N m;
     # coulomb_max = 0.0318310 / (0.9 x 0.9) = 0.0392975, coulomb_min = 0.9 x 0.0318310 / 1.1
     # = 0.02604354 (input units = N m of command)
-    text = (ROOT / TABLE_20KG).read_text(encoding="utf-8").replace(
-        "disturbance_torque_nm = 0.05",
-        "disturbance_torque_nm = 0.05\nguide_friction_force_n = 20.0")
-    path = tmp_path / "friction.toml"
-    path.write_text(text, encoding="utf-8")
+    text, path = _with_guide_friction(tmp_path, 20.0)
     p = load_problem(path)
     torque = 20.0 * 0.01 / (2 * math.pi)
     assert p.plant.coulomb_max == pytest.approx(torque / (0.9 * 0.9), rel=1e-12)
@@ -315,10 +321,6 @@ def test_guide_friction_force_is_the_plants_dry_friction_by_hand(tmp_path):
 def test_guide_friction_force_must_not_be_negative(tmp_path):
     from ballscrew_opt.errors import SpecError
 
-    text = (ROOT / TABLE_20KG).read_text(encoding="utf-8").replace(
-        "disturbance_torque_nm = 0.05",
-        "disturbance_torque_nm = 0.05\nguide_friction_force_n = -1.0")
-    path = tmp_path / "bad.toml"
-    path.write_text(text, encoding="utf-8")
+    _, path = _with_guide_friction(tmp_path, -1.0)
     with pytest.raises(SpecError, match=r"`axis.guide_friction_force_n` \(-1.0\) must be >= 0"):
         load_problem(path)

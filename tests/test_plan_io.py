@@ -135,15 +135,19 @@ def _check_phases_describe_the_plan(plan: dict, trajectory) -> None:
 CURVE_FILE = ROOT / "problems" / "table_20kg_curve.toml"
 
 
-@pytest.mark.parametrize("reverse", [False, True])
-def test_exact_plan_under_a_curve_exports_its_pieces(tmp_path, reverse):
-    problem = load_problem(CURVE_FILE)
+def _exported(problem, tmp_path, reverse: bool):
+    """The exact plan of ``problem`` (its move reversed when asked) and its JSON export."""
     if reverse:
         problem = dataclasses.replace(problem, move=dataclasses.replace(
             problem.move, distance_rad=-problem.move.distance_rad))
     exact = solve_exact(problem)
     path = export_plan(problem, tmp_path / "plan.json", exact.trajectory)
-    plan = json.loads(path.read_text(encoding="utf-8"))["plan"]
+    return exact, json.loads(path.read_text(encoding="utf-8"))["plan"]
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_exact_plan_under_a_curve_exports_its_pieces(tmp_path, reverse):
+    exact, plan = _exported(load_problem(CURVE_FILE), tmp_path, reverse)
     assert plan["method"] == "exact"
     assert plan["kind"] == "piecewise bang-bang (exact, under the torque-speed curve)"
     # table_20kg_curve: the knee at 314.16 rad/s is passed on both edges, then a cruise
@@ -160,13 +164,7 @@ def test_exact_plan_under_a_curve_exports_its_pieces(tmp_path, reverse):
 
 @pytest.mark.parametrize("reverse", [False, True])
 def test_exact_plan_between_straight_edges_laws_hold_both_ways(tmp_path, paper_problem, reverse):
-    problem = paper_problem
-    if reverse:
-        problem = dataclasses.replace(problem, move=dataclasses.replace(
-            problem.move, distance_rad=-problem.move.distance_rad))
-    exact = solve_exact(problem)
-    path = export_plan(problem, tmp_path / "plan.json", exact.trajectory)
-    plan = json.loads(path.read_text(encoding="utf-8"))["plan"]
+    exact, plan = _exported(paper_problem, tmp_path, reverse)
     assert plan["phases"][0]["law"] == "a = a0 - k v"
     _check_phases_describe_the_plan(plan, exact.trajectory)
 
