@@ -906,7 +906,8 @@ class SettlingBand:
         return f"{self.rad:.4g} rad" + (f" ({', '.join(parts)})" if parts else "")
 
     def to_dict(self) -> dict:
-        return {"rad": self.rad, "m": self.metres, "counts": self.counts, "source": self.source}
+        return {"rad": self.rad, "m": self.metres, "counts": self.counts, "source": self.source,
+                "text": self.describe()}
 
 
 @dataclass(frozen=True)

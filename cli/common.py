@@ -38,15 +38,9 @@ SubstepsOption = Annotated[
 
 
 def band_text(band: dict | None, rad: float) -> str:
-    """A settling band for a caption: ``0.006283 rad (10 counts, 20 um)``."""
-    if band is None:
-        return f"{rad:.4g} rad"
-    parts = []
-    if band.get("counts") is not None:
-        parts.append(f"{band['counts']:.4g} counts")
-    if band.get("m") is not None:
-        parts.append(f"{band['m'] * 1e6:.4g} um")
-    return f"{band['rad']:.4g} rad" + (f" ({', '.join(parts)})" if parts else "")
+    """A settling band for a caption: the JSON's ``band.text``
+    (:meth:`ballscrew_opt.spec.SettlingBand.describe`), else the band in rad."""
+    return band["text"] if band and band.get("text") else f"{rad:.4g} rad"
 
 
 def read_problem(path: Path | None) -> Problem:

@@ -15,9 +15,6 @@ import numpy as np
 
 from ballscrew_opt.errors import SpecError
 
-#: Default arrival/settling tolerance, in encoder counts.
-DEFAULT_TOLERANCE_COUNTS = 10.0
-
 
 def tolerance_from_counts(counts: float, encoder_counts_per_rev: float | None) -> float:
     """``counts`` encoder counts in rad; SpecError when the rig gives no encoder."""

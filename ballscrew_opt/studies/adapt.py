@@ -85,14 +85,10 @@ def robust_times_s(problem: Problem, boxes, margin: float, direction: float = 1.
     from ballscrew_opt.spec import PlantArrays
 
     b = np.atleast_2d(np.asarray(boxes, dtype=float))
-    p = problem.plant
-    with_friction = b.shape[1] == 6
-    box = PlantArrays(
-        beta_min=b[:, 0], beta_max=b[:, 1], alpha_min=b[:, 2], alpha_max=b[:, 3],
-        disturbance_max=p.disturbance_max,
-        coulomb_min=b[:, 4] if with_friction else p.coulomb_min,
-        coulomb_max=b[:, 5] if with_friction else p.coulomb_max,
-        constant_load_min=p.constant_load_min, constant_load_max=p.constant_load_max)
+    # the problem's box (D, friction, load) with each row's beta, alpha (and friction)
+    columns = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
+    box = dataclasses.replace(PlantArrays.from_box(problem.plant),
+                              **{k: b[:, j] for j, k in enumerate(columns[:b.shape[1]])})
     env = Envelope.from_problem(problem, margin)
     curve = env.curve
     n = b.shape[0]

@@ -200,7 +200,6 @@ def collect(run: Run) -> None:
     run.data["closed_loop"] = {
         "tolerance_rad": run.tolerance_rad,
         "band": run.band.to_dict(),
-        "band_text": run.band.describe(),
         "horizon_s": run.horizon_s,
         "monte_carlo": options.monte_carlo,
         "seed": options.seed,
@@ -346,7 +345,7 @@ def _runs_blocks(data: dict) -> list[Block]:
     out: list[Block] = [
         Heading(3, title),
         Paragraph(
-            f"{what}; band {loop['band_text']}. Worst values over the runs of "
+            f"{what}; band {loop['band']['text']}. Worst values over the runs of "
             "each figure. The figures show the tracking error θ − θ_ref (θ_ref = r once the "
             "plan has ended) with the settling band (green), and the input the law requested "
             "(dashed, where it differs) beside the one applied (solid) against the limits "
@@ -381,7 +380,7 @@ def blocks(data: dict, titles: dict) -> list[Block]:
             f"{loop['monte_carlo']} Monte Carlo plants (seed "
             f"{loop['seed']}; β, α uniform in the box, one disturbance kind per plant, level "
             "uniform in [0, D]). Settling = from the last exit from the band "
-            f"|θ − r| ≤ {loop['band_text']} to the end of the {loop['horizon_s']:g} s "
+            f"|θ − r| ≤ {loop['band']['text']} to the end of the {loop['horizon_s']:g} s "
             "horizon; a run outside the band at "
             "the end never settles and counts as the worst. RK4 with a zero-order hold at the "
             "controller's sample time, no quantisation. Computed with "

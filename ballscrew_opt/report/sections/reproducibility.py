@@ -109,7 +109,6 @@ def metadata_block(problem_path: Path, sizing_path: Path | None, catalogue_paths
             "tune": options.tune,
             "adapt_moves": options.adapt_moves,
             "band": band.to_dict() if band is not None else None,
-            "band_text": band.describe() if band is not None else None,
         },
     }
 
@@ -133,7 +132,7 @@ def blocks(data: dict, titles: dict) -> list[Block]:
         ("machine", f"{meta['machine']}, {meta['processor']}, {meta['cpu_count']} CPUs"),
         ("options", f"Monte Carlo {opts['monte_carlo']}, seed {opts['seed']}, N = "
                     f"{opts['intervals']}, comparison horizon {opts['comparison_horizon_s']:g} s,"
-                    f" band {opts['band_text']}"),
+                    f" band {(opts['band'] or {}).get('text', 'the default')}"),
     ]
     inputs = tuple((i["role"], f"`{i['path']}`", f"`{i['sha256']}`") for i in meta["inputs"])
     return [
