@@ -15,6 +15,7 @@ from bsopt.common import (
     ProblemArgument,
     SubstepsOption,
     band_text,
+    check_band,
     print_json,
     read_problem,
     with_progress,
@@ -142,6 +143,7 @@ def adapt(
                        f"with --plants {plants} (they set the nominal plant)")
     if plants != "monte-carlo":
         refuse_ignored({"--n": given("n")}, f"with --plants {plants} (Monte Carlo only)")
+    check_band(band)
     problem = read_problem(problem_path)
     if not problem.plant.has_coulomb:
         refuse_ignored({"--friction": given("friction")},

@@ -37,6 +37,14 @@ SubstepsOption = Annotated[
 ]
 
 
+def check_band(band: str | None) -> None:
+    """A bad ``--band`` is one line naming the flag, before any work."""
+    if band is not None:
+        from ballscrew_opt.spec import parse_band
+
+        parse_band(band, "--band")
+
+
 def band_text(band: dict | None, rad: float) -> str:
     """A settling band for a caption: the JSON's ``band.text``
     (:meth:`ballscrew_opt.spec.SettlingBand.describe`), else the band in rad."""

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from bsopt.common import BandOption, ProblemArgument
+from bsopt.common import BandOption, ProblemArgument, check_band
 
 SizingOption = Annotated[
     Path | None,
@@ -112,6 +112,7 @@ def report(
     from ballscrew_opt.report.build import ReportOptions
     from ballscrew_opt.report.writer import build_report, check_output_dir
 
+    check_band(band)
     catalogues = tuple(catalogue or ())
     if catalogues and sizing is None:
         raise SpecError("--catalogue is used by the sizing section; give --sizing SPEC too")

@@ -15,6 +15,7 @@ from bsopt.common import (
     ProblemArgument,
     SubstepsOption,
     band_text,
+    check_band,
     fmt,
     print_json,
     read_problem,
@@ -185,6 +186,7 @@ def simulate(
         refuse_ignored({"--plan-margin": plan_margin is not None,
                         "--trajectory": given("trajectory")},
                        f"with --controller {controller} (improved GSMC only)")
+    check_band(band)
     problem = read_problem(problem_path)
     if plot is not None:
         from ballscrew_opt.files import check_output_file

@@ -15,6 +15,7 @@ from bsopt.common import (
     JsonOption,
     ProblemArgument,
     SubstepsOption,
+    check_band,
     print_json,
     read_problem,
     with_progress,
@@ -144,6 +145,7 @@ def tune(
         raise SpecError(f"`--tolerance-rad` ({tolerance_rad!r}) must be a finite number > 0")
     if horizon is not None and not (math.isfinite(horizon) and horizon > 0):
         raise SpecError(f"`--horizon` ({horizon!r}) must be a finite number > 0 s")
+    check_band(band)
     problem = read_problem(problem_path)
     source = problem_path if problem_path is not None else default_problem_path()
     if write is not None:

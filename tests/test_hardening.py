@@ -415,3 +415,15 @@ def test_quantise_without_encoder_or_dac_is_refused(tmp_path):
     line = result.stderr.strip()
     assert line.startswith("bsopt: error: `--quantise` needs `rig.encoder_counts_per_rev`")
     assert "`rig.dac_bits`" in line and len(line.splitlines()) == 1
+
+
+@pytest.mark.parametrize("command", [["simulate"], ["tune"], ["adapt"],
+                                     ["report", "-o", "{out}"]])
+@pytest.mark.parametrize("band", ["5parsec", "0um", "-3counts", "10"])
+def test_a_bad_band_is_one_line_naming_the_flag(tmp_path, command, band):
+    args = [a.replace("{out}", str(tmp_path / "r")) for a in command] + ["--band", band]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"bsopt: error: `--band` ({band!r})")
+    assert not (tmp_path / "r").exists()  # refused before any work
