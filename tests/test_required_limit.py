@@ -153,3 +153,25 @@ def test_a_vertical_axis_needs_more_to_lift_than_to_lower():
     up = required_symmetric_limit(box, 100.0, 0.4, 0.05).u_limit[0]
     down = required_symmetric_limit(box, -100.0, 0.4, 0.05).u_limit[0]
     assert up > down > 0.05
+
+
+def test_a_held_curve_below_the_return_breakaway_has_no_limit():
+    # The load pulls the move along (L in [-0.5, -0.4]); the return move must lift
+    # 0.5 + D = 0.52, but the held curve gives at most 0.45 - eta at rest: the
+    # planner refuses every U (cannot_move_reason), so the inverse answers none.
+    box = PlantArrays(beta_min=np.array([1e-3]), beta_max=np.array([1e-3]),
+                      alpha_min=np.array([1e-3]), alpha_max=np.array([1e-3]),
+                      disturbance_max=np.array([0.02]), coulomb_min=np.array([0.0]),
+                      coulomb_max=np.array([0.0]), constant_load_min=np.array([-0.5]),
+                      constant_load_max=np.array([-0.4]))
+    curve = [[0.0, 0.45], [100.0, 0.45], [200.0, 0.3]]
+    req = required_symmetric_limit(box, 50.0, 1.0, 0.05, np.inf, np.array(curve)[:, 0],
+                                   np.array(curve)[:, 1])
+    assert req.u_limit[0] == np.inf and not req.by_breakaway[0]
+    doc = {"move": {"distance_rad": 50.0},
+           "plant": {"beta_min": 1e-3, "beta_max": 1e-3, "alpha_min": 1e-3, "alpha_max": 1e-3,
+                     "disturbance_max": 0.02, "constant_load_min": -0.5,
+                     "constant_load_max": -0.4},
+           "input": {"u_min": -5.0, "u_max": 5.0, "feedback_margin": 0.05,
+                     "torque_speed": curve}}
+    assert solve_exact(problem_from_dict(doc)).status == "infeasible"

@@ -945,6 +945,11 @@ def required_symmetric_limit(box, distance_rad, target_time_s, feedback_margin=0
     reverse = forward_edge_terms(_directed(box, -d))
     floor = eta + np.maximum(np.broadcast_to(reverse.resist_accelerate, shape), 0.0)
     floor = floor + np.maximum(np.abs(floor), 1.0) * BREAKAWAY_RTOL
+    if torques is not None and not scale_curve:
+        # a held curve caps the input at L(0) at rest: no U starts the return move
+        # when L(0) is below that breakaway (cannot_move_reason says the same)
+        ok &= torques[:, 0] > floor
+        u = np.where(ok, u, np.inf)
     by_breakaway = ok & (u < floor)
     u = np.where(by_breakaway, floor, u)
     everyone = np.arange(int(np.prod(shape)))
