@@ -481,6 +481,13 @@ class _EdgeTable:
         valid = self.valid.reshape(v0.shape)
         return np.maximum(np.sum((v0 <= v[..., None]) & valid, axis=-1) - 1, 0)
 
+    def row(self, i: int) -> PhaseTable:
+        """Problem i's edge as a :class:`PhaseTable` (its valid pieces)."""
+        keep = self.valid[i]
+        return PhaseTable(tuple(EdgePiece(*(float(x) for x in piece)) for piece in zip(
+            self.v0[i][keep], self.v1[i][keep], self.rate0[i][keep], self.slope[i][keep],
+            strict=True)))
+
     def take(self, name: str, j):
         table = getattr(self, name)
         if table.shape[1] == 1:
@@ -547,6 +554,21 @@ class PiecewiseMoveTimes:
         v = np.where(np.isfinite(self.t_f_s), self.peak_velocity_rad_s, 0.0)
         return (np.maximum(self.accelerate.rate_max(v), 0.0),
                 np.maximum(self.brake.rate_max(v), 0.0))
+
+    def move(self, i: int, distance_rad: float) -> PiecewiseBangBangMove | None:
+        """Problem i's move as a :class:`PiecewiseBangBangMove` (None: it cannot move).
+
+        ``distance_rad`` is its r > 0 (the batch keeps only the phases' distances,
+        whose sum may differ from r by a rounding error). The phase boundaries are the
+        batch's own; the edges are row i's pieces (what
+        :class:`PiecewiseBangBangTrajectory` samples).
+        """
+        t_f, t1 = float(self.t_f_s[i]), float(self.accelerate_s[i])
+        t2 = t1 + float(self.cruise_s[i])
+        if not (0.0 <= t1 <= t2 <= t_f < math.inf and t_f > 0.0):
+            return None
+        return PiecewiseBangBangMove(float(distance_rad), float(self.peak_velocity_rad_s[i]),
+                                     t1, t2, t_f, self.accelerate.row(i), self.brake.row(i))
 
     def acceleration_square_integrals(self) -> tuple[np.ndarray, np.ndarray]:
         """The integral of a^2 dt over the accelerating and the braking phase, rad^2/s^3."""

@@ -66,37 +66,72 @@ def robust_t_f_s(problem: Problem, box, margin: float, direction: float = 1.0) -
     return solve_exact(box_problem(problem, box, direction), margin).require().t_f_s
 
 
-def robust_times_s(problem: Problem, boxes, margin: float, direction: float = 1.0
-                   ) -> np.ndarray:
-    """t_f of the exact robust plan on each box, s, shape (n,), in one batched solve.
+def robust_moves(problem: Problem, boxes, margin, direction: float = 1.0):
+    """The exact robust move on each box in one batched solve (``PiecewiseMoveTimes``).
 
-    The batch of :func:`robust_t_f_s` (``planning.exact.move_times`` on the boxes as
-    PlantArrays, the problem's D, load, limits, curve and velocity limit, the margin
-    applied as :meth:`Envelope.from_problem` applies it); inf where a box has no plan.
+    ``planning.exact.move_times`` on the boxes as PlantArrays, with the problem's D,
+    load, limits, curve and velocity limit, the plan margin applied as
+    :meth:`Envelope.from_problem` applies it (to the limits and the curve's points).
 
     Parameters
     ----------
     boxes : array_like, shape (n, 4) or (n, 6)
         (beta_min, beta_max, alpha_min, alpha_max[, coulomb_min, coulomb_max]); with 4
         columns the problem's friction interval.
+    margin : float or array_like, shape (n,)
+        Plan margin eta of each box, input units.
+    direction : float
+        +1 the problem's move, -1 back.
     """
     from ballscrew_opt.envelope import Envelope
     from ballscrew_opt.planning.exact import move_times
     from ballscrew_opt.spec import PlantArrays
 
     b = np.atleast_2d(np.asarray(boxes, dtype=float))
+    n = b.shape[0]
+    eta = np.broadcast_to(np.asarray(margin, dtype=float), (n,))
     # the problem's box (D, friction, load) with each row's beta, alpha (and friction)
     columns = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
     box = dataclasses.replace(PlantArrays.from_box(problem.plant),
                               **{k: b[:, j] for j, k in enumerate(columns[:b.shape[1]])})
-    env = Envelope.from_problem(problem, margin)
-    curve = env.curve
-    n = b.shape[0]
-    times = move_times(box, np.full(n, direction * problem.move.distance_rad), env.u_low,
-                       env.u_high, problem.limits.velocity_max_rad_s,
-                       None if curve is None else np.asarray(curve.speeds_rad_s),
-                       None if curve is None else np.asarray(curve.limits))
-    return np.asarray(times.t_f_s, dtype=float)
+    curve = Envelope.from_problem(problem, 0.0).curve  # eta is subtracted below, per row
+    return move_times(box, np.full(n, direction * problem.move.distance_rad),
+                      problem.input.u_min + eta, problem.input.u_max - eta,
+                      problem.limits.velocity_max_rad_s,
+                      None if curve is None else np.asarray(curve.speeds_rad_s),
+                      None if curve is None else np.asarray(curve.limits)[None, :] - eta[:, None])
+
+
+def robust_times_s(problem: Problem, boxes, margin, direction: float = 1.0) -> np.ndarray:
+    """t_f of the exact robust plan on each box, s, shape (n,) (inf: no plan).
+
+    The batch of :func:`robust_t_f_s`: :func:`robust_moves`' times.
+    """
+    return np.asarray(robust_moves(problem, boxes, margin, direction).t_f_s, dtype=float)
+
+
+def robust_plans(problem: Problem, boxes, margin, direction: float = 1.0) -> list:
+    """The exact robust plan on each box (None where the margin leaves none), batched.
+
+    One :func:`robust_moves` solve for the distinct (box, margin) rows; equal rows
+    share one Trajectory (the controller computes each plan's forcing once).
+
+    Returns
+    -------
+    list of PiecewiseBangBangTrajectory or None, length n
+    """
+    from ballscrew_opt.planning.exact import PiecewiseBangBangTrajectory
+
+    b = np.atleast_2d(np.asarray(boxes, dtype=float))
+    eta = np.broadcast_to(np.asarray(margin, dtype=float), (b.shape[0],))
+    rows, back = np.unique(np.column_stack([b, eta]), axis=0, return_inverse=True)
+    moves = robust_moves(problem, rows[:, :-1], rows[:, -1], direction)
+    r = abs(problem.move.distance_rad)
+    plans = []
+    for j in range(rows.shape[0]):
+        mv = moves.move(j, r)
+        plans.append(None if mv is None else PiecewiseBangBangTrajectory(mv, direction))
+    return [plans[j] for j in np.ravel(back)]
 
 
 def own_optimum_s(problem: Problem, beta: float, alpha: float, margin: float,
@@ -462,18 +497,6 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
 _box_law = box_controller
 
 
-def _plan(problem, box, direction, margin):
-    """The exact robust plan on ``box``, or None when the margin leaves no plan."""
-    from ballscrew_opt.errors import InfeasibleError
-    from ballscrew_opt.planning.exact import solve_exact
-
-    try:
-        return solve_exact(box_problem(problem, box, direction), float(margin)).require() \
-            .trajectory
-    except InfeasibleError:
-        return None
-
-
 def certify_plans(
     problem: Problem, boxes, direction: float, setting: Setting, floor: float,
     options: SimulationOptions, tolerance_rad: float, *, sample_average: bool = True,
@@ -547,10 +570,14 @@ def certify_plans(
     done_rounds = 0
     for _ in range(int(rounds)):
         todo = []
-        for i in pending:
-            key = (boxes[i], round(float(margin[i]), 12))
-            if key not in cache:
-                cache[key] = _plan(problem, boxes[i], direction, margin[i])
+        keys = [(boxes[i], round(float(margin[i]), 12)) for i in pending]
+        new = sorted(set(k for k in keys if k not in cache))
+        if new:  # the boxes still searching, planned in one batched solve
+            for key, plan in zip(new, robust_plans(problem, [k[0] for k in new],
+                                                   [k[1] for k in new], direction),
+                                 strict=True):
+                cache[key] = plan
+        for i, key in zip(pending, keys, strict=True):
             if cache[key] is not None:
                 plans[i] = cache[key]
                 used[i] = margin[i]
@@ -742,11 +769,12 @@ def adapt(
                                  sample_average=sample_average, seed=1000 + k)
             plans, margins[k], certified[k] = cert.plans, cert.plan_margin, cert.certified
         else:
-            cache: dict[tuple, Trajectory] = {}
-            for box in boxes:
-                if box not in cache:
-                    cache[box] = robust_plan(problem, box, st.plan_margin, direction)
-            plans = [cache[box] for box in boxes]
+            plans = robust_plans(problem, boxes, st.plan_margin, direction)
+            if any(p is None for p in plans):
+                from ballscrew_opt.errors import InfeasibleError
+
+                raise InfeasibleError("no robust plan on an identified box with plan margin "
+                                      f"{st.plan_margin:g}")
             margins[k] = st.plan_margin
         planned[k] = [p.duration_s for p in plans]
         bx = np.array(boxes)
