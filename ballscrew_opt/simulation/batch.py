@@ -656,6 +656,7 @@ class _Simulation:
             w2 = 2.0 * math.pi * float(plants.sinusoid_frequency_hz[i])
             phase = float(plants.sinusoid_phase_rad[i])
             rnd = float(plants.random_amplitude[i])
+            opp = float(plants.opposing_amplitude[i])  # d = -opp sgn(u), held
             xi_col = xi_all[:, i].tolist() if xi_all is not None else None
             th, om = 0.0, 0.0
             th_list, om_list = [0.0], [0.0]
@@ -686,6 +687,8 @@ class _Simulation:
                     d_t = const
                 if d_rnd is not None:
                     d_t = d_t + d_rnd
+                if opp:
+                    d_t = d_t - opp * ((u > 0.0) - (u < 0.0))
                 drive_end = u + d_t
                 for j in range(subs):
                     t0 = t + j * h
@@ -754,6 +757,12 @@ class _Chunk:
         self.phase = pick(p.sinusoid_phase_rad)
         self.rnd = pick(p.random_amplitude)
         self.coulomb = pick(p.coulomb_level)
+        # the opposing adversary: d = -D sgn(u) on each sample's held input (never a
+        # sinusoid or random plant: one kind per plant), set in the held part each sample
+        opp = pick(p.opposing_amplitude)
+        o_pos = np.flatnonzero(opp != 0)
+        self.o_pos = o_pos if o_pos.size else None
+        self.o_amp, self.o_const = -opp[o_pos], self.const[o_pos]
         k = self.key
         self.n_sin = int(np.sum(k <= 1))
         c_idx = np.flatnonzero((k == 1) | (k == 2))
@@ -869,6 +878,7 @@ class _Chunk:
         progress = sim.progress is not None
         last_tick = 0
         u_min = c.u_min
+        o_pos, o_amp, o_const = self.o_pos, self.o_amp, self.o_const
 
         for k0 in range(0, big_n, block):
             m = min(block, big_n - k0)
@@ -926,6 +936,8 @@ class _Chunk:
                     mul(r_rnd, xi, r_tmp)
                     add(r_const, r_tmp, r_tmp)
                     tpb[r_pos] = r_tmp
+                if o_pos is not None:
+                    tpb[o_pos] = o_const + o_amp * np.sign(u_app[o_pos])
                 # drive = u + d(t) at the nodes (d's time part only)
                 if ns:
                     add(u_app[ns:], tpb[ns:], drive[:, ns:])

@@ -46,7 +46,12 @@ VERTEX_SINUSOID_HZ = 5.0
 #: Monte Carlo sinusoid frequencies are drawn in this band, Hz.
 MONTE_CARLO_FREQUENCY_BAND_HZ = (0.5, 20.0)
 
+#: The kinds Monte Carlo draws from (uniformly: adding one would change every draw).
 DISTURBANCE_KINDS = ("none", "constant", "sinusoid", "random", "coulomb")
+#: Every kind a plant may have: also the adversary ``opposing``, d = -D sgn(u) held over
+#: each sample (it always works against the input applied: it resists the drive while
+#: accelerating and pushes on while braking, and flips when the input does).
+ALL_DISTURBANCE_KINDS = DISTURBANCE_KINDS + ("opposing",)
 
 #: Below these arguments phi and psi use their Taylor series (the closed forms
 #: cancel catastrophically); the series' first omitted term is then < 1e-16.
@@ -229,6 +234,9 @@ class PlantSet:
         Disturbance kind of each plant (one of DISTURBANCE_KINDS).
     constant, sinusoid_amplitude, random_amplitude, coulomb_level : ndarray, shape (n,)
         Input units.
+    opposing_amplitude : ndarray, shape (n,), optional
+        D of the ``opposing`` adversary (d = -D sgn(u) on each sample's held input),
+        input units; default 0 for every plant.
     sinusoid_frequency_hz : ndarray, shape (n,), Hz
     sinusoid_phase_rad : ndarray, shape (n,), rad
     seed : int
@@ -252,9 +260,12 @@ class PlantSet:
     seed: int = 0
     labels: Sequence[str] = ()
     constant_load: np.ndarray | None = None
+    opposing_amplitude: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = self.beta.shape[0]
+        object.__setattr__(self, "opposing_amplitude", np.zeros(n) if self.opposing_amplitude
+                           is None else np.asarray(self.opposing_amplitude, float).reshape(-1))
         if self.constant_load is None:
             object.__setattr__(self, "constant_load", np.zeros(n))
         else:
@@ -263,6 +274,7 @@ class PlantSet:
         for name in (
             "alpha", "constant", "sinusoid_amplitude", "sinusoid_frequency_hz",
             "sinusoid_phase_rad", "random_amplitude", "coulomb_level", "constant_load",
+            "opposing_amplitude",
         ):
             if getattr(self, name).shape != (n,):
                 raise SpecError(f"plant set `{name}` must have shape ({n},)")
@@ -273,6 +285,7 @@ class PlantSet:
         for name in (
             "alpha", "constant", "sinusoid_amplitude", "sinusoid_frequency_hz",
             "sinusoid_phase_rad", "random_amplitude", "coulomb_level", "constant_load",
+            "opposing_amplitude",
         ):
             # finite everywhere: the simulator skips sin(...) where the amplitude is 0,
             # which is exact only when sin(...) is a number
@@ -286,6 +299,10 @@ class PlantSet:
         return int(self.beta.shape[0])
 
     @property
+    def has_opposing(self) -> bool:
+        return bool(np.any(self.opposing_amplitude != 0))
+
+    @property
     def has_random(self) -> bool:
         return bool(np.any(self.random_amplitude != 0))
 
@@ -293,7 +310,8 @@ class PlantSet:
         """The disturbance d(t) of every plant (constant, sinusoid, random), shape (n,).
 
         The dry friction is not part of it: it depends on the motion and, at rest, on
-        the drive (:func:`coulomb_direction`).
+        the drive (:func:`coulomb_direction`); nor is the ``opposing`` adversary, which
+        depends on the input.
         """
         d = self.constant + self.sinusoid_amplitude * np.sin(
             2.0 * math.pi * self.sinusoid_frequency_hz * t_s + self.sinusoid_phase_rad
@@ -322,6 +340,9 @@ class PlantSet:
         elif kind == "coulomb":
             out["level"] = float(self.coulomb_level[i])
             out["model"] = "Coulomb friction with stiction"
+        elif kind == "opposing":
+            out["level"] = float(self.opposing_amplitude[i])
+            out["model"] = "d = -level sgn(u), the held input of each sample"
         if self.constant_load[i] != 0:
             out["constant_load"] = float(self.constant_load[i])
         return out
@@ -340,11 +361,12 @@ class PlantSet:
             seed=self.seed,
             labels=tuple(self.labels[i] for i in idx) if self.labels else (),
             constant_load=pick(self.constant_load),
+            opposing_amplitude=pick(self.opposing_amplitude),
         )
 
 
 def _disturbance_row(kind: str, level: float, frequency_hz: float = VERTEX_SINUSOID_HZ) -> dict:
-    row = dict(constant=0.0, amp=0.0, freq=0.0, phase=0.0, rnd=0.0, coul=0.0)
+    row = dict(constant=0.0, amp=0.0, freq=0.0, phase=0.0, rnd=0.0, coul=0.0, opp=0.0)
     if kind == "none":
         pass
     elif kind == "constant":
@@ -355,8 +377,10 @@ def _disturbance_row(kind: str, level: float, frequency_hz: float = VERTEX_SINUS
         row["rnd"] = abs(level)
     elif kind == "coulomb":
         row["coul"] = abs(level)
+    elif kind == "opposing":
+        row["opp"] = abs(level)
     else:
-        valid = ", ".join(DISTURBANCE_KINDS)
+        valid = ", ".join(ALL_DISTURBANCE_KINDS)
         raise SpecError(f"`disturbance` ({kind!r}) must be one of: {valid}")
     return row
 
@@ -389,6 +413,7 @@ def make_plants(
         random_amplitude=col("rnd"), coulomb_level=coulomb, seed=seed,
         labels=tuple(labels) if labels else tuple(f"plant {i}" for i in range(n)),
         constant_load=None if constant_load is None else np.asarray(constant_load, float),
+        opposing_amplitude=col("opp"),
     )
 
 

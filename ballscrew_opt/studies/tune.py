@@ -118,6 +118,7 @@ def tile_plants(plants: PlantSet, m: int) -> PlantSet:
         random_amplitude=tile(plants.random_amplitude), coulomb_level=tile(plants.coulomb_level),
         seed=plants.seed, labels=tuple(plants.labels) * m if plants.labels else (),
         constant_load=tile(plants.constant_load),
+        opposing_amplitude=tile(plants.opposing_amplitude),
     )
 
 
