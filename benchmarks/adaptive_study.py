@@ -60,7 +60,7 @@ def _stats(result) -> dict:
         "worst_settling_s": s["worst_settling_s"],
         "worst_late_s": float(np.nanmax(settle - planned)),
         "mean_late_s": float(np.nanmean(settle - planned)),
-        "uncertified_moves": s["uncertified_moves"],
+        "unchecked_moves": s["unchecked_moves"],
         "plan_margin_mean": np.mean(result.plan_margin, axis=1).tolist(),
         "plan_margin_max": np.max(result.plan_margin, axis=1).tolist(),
         "moves_outside_limits": int(np.sum(~result.within_limits)),
@@ -139,7 +139,7 @@ def _print(out: dict) -> None:
               f"{c['never_settled']} | {c['worst_settling_s']:.4f} | {c['mean_late_s']:+.4f} / "
               f"{c['worst_late_s']:+.4f} | "
               f"{c['moves_outside_limits']} ({c['moves_outside_limits_after_move_1']}) | "
-              f"{c['uncertified_moves']} | {c['max_abs_input']:.3f} | "
+              f"{c['unchecked_moves']} | {c['max_abs_input']:.3f} | "
               f"{c['plan_margin_mean'][-1]:.3f} / {c['plan_margin_max'][-1]:.3f} | "
               f"{saved[1]:.1f} / {saved[-1]:.1f} % | "
               f"{c['mean_settled_saved_percent'][-1]:.1f} % | "

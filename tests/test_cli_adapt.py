@@ -26,16 +26,20 @@ def test_nominal_five_moves_json_keys_and_gain():
         assert set(move["box"]) == {"beta_min", "beta_max", "alpha_min", "alpha_max"}
         assert move["true_plant_inside"] is True
     # the fixed robust plan: 0.414759 s on the rig with the file's margin 0; move 1 is
-    # planned on the same prior box, its margin raised by the certificate only if the
-    # vertex x disturbance plants asked for more than the limits (measured: 0.0624 V,
-    # 0.41819 s, since the paper's sgn setting asks 5.011 V at margin 0)
+    # planned on the same prior box, its margin raised by the pre-move check because its
+    # plants asked more than 99.8 % of the limits (the paper's sgn setting asks 5.011 V at
+    # margin 0; measured margin 0.076 V, 0.41896 s). It never passes the check: with the
+    # paper's c = 7.38 corner plants of the prior box settle up to 0.52 s late, more than
+    # the band time 1/c = 0.136 s, which no margin mends; it is run flagged, the first
+    # plan within the input guard (docs/adaptive.md).
     assert data["fixed_robust_t_f_s"] == pytest.approx(0.414759, abs=1e-6)
     assert data["moves"][0]["planned_t_f_s"] >= data["fixed_robust_t_f_s"]
     assert data["moves"][0]["plan_margin"] > 0.0
+    assert data["moves"][0]["checked"] is False
     for move in data["moves"]:
-        # the promise: every move certified, within the +-5 V limits, settled on time
-        # (measured: at most 4.9994 V; settled 6-8 ms before the planned t_f)
-        assert move["certified"] is True
+        # the promise: moves 2.. pass the check; every move within the +-5 V limits and
+        # settled on time (measured: at most 4.9776 V; settled 5-7 ms before the plan)
+        assert move["checked"] is (move["move"] > 1)
         assert move["within_limits"] is True
         assert move["max_abs_input"] <= 5.0
         assert move["settled"] is True
@@ -77,14 +81,18 @@ def test_bad_input_is_one_line_exit_2(args, words):
 @pytest.mark.slow
 def test_vertices_every_move_within_limits_and_moves_2_on_time():
     # 4 vertices x 6 disturbance cases, 3 moves, the file's setting (paper: sgn, c 7.38):
-    # every move certified and inside +-5 V (measured max 4.99985 V); from move 2 on, the
-    # identified boxes settle before the planned t_f (measured <= -3 ms); move 1, on the
-    # prior box with the paper's setting, settles up to 0.52 s late (docs/adaptive.md).
+    # every move inside +-5 V, moves 2 and 3 pass their check; from move 2 on, the
+    # identified boxes settle before the planned t_f; move 1, on the prior box with the
+    # paper's setting, does not pass its check (settles up to 0.52 s late, docs/adaptive.md).
     result = runner.invoke(app, ["adapt", "--plants", "vertices", "--moves", "3", "--json"])
     assert result.exit_code == 0, result.stderr
     data = json.loads(result.stdout)
     assert data["summary"]["all_within_limits"] is True
-    assert data["summary"]["uncertified_moves"] == 0
+    # move 1 of every plant, and 7 of the 48 later moves (boxes at beta_min, alpha_max,
+    # whose check plants settle later than the band time; the plans run are the first
+    # within the input guard, and the true plants settle 2-4 ms before them)
+    assert all(p["moves"][0]["checked"] is False for p in data["plants"])
+    assert 24 <= data["summary"]["unchecked_moves"] <= 24 + 10
     assert data["summary"]["max_abs_input"] <= 5.0
     assert data["summary"]["true_plant_inside_fraction"] == 1.0
     for plant in data["plants"]:
@@ -120,7 +128,7 @@ def test_dry_friction_identified_planned_and_compensated(tmp_path):
         box = move["box"]
         assert box["coulomb_min"] <= 0.175 <= box["coulomb_max"]
         assert move["true_plant_inside"] is True
-        assert move["certified"] is True and move["within_limits"] is True
+        assert move["checked"] is (move["move"] > 1) and move["within_limits"] is True
         assert move["max_abs_input"] <= 5.0 and move["settled"] is True
         assert move["late_s"] <= 0.0  # measured: 5-9 ms before the planned t_f
         widths.append(box["coulomb_max"] - box["coulomb_min"])
@@ -129,7 +137,7 @@ def test_dry_friction_identified_planned_and_compensated(tmp_path):
     # move 3 within 3 % of the own optimum at f_c = 0.175 (measured +1.8 %)
     assert data["own_optimum_s"] <= data["moves"][2]["planned_t_f_s"] <= 1.03 * data[
         "own_optimum_s"]
-    # friction counted in d (|d| <= 0.33 V): the law's gain and the certificate's margins
+    # friction counted in d (|d| <= 0.33 V): the law's gain and the check's margins
     # grow, move 3 is planned 13 % slower (measured 0.3643 s against 0.3223 s); the f_c box
     # stays the prior
     in_d = json.loads(runner.invoke(app, ["adapt", problem, "--moves", "3", "--friction",

@@ -27,7 +27,7 @@ def _move(k: int, planned: float, fixed: float, own: float) -> dict:
     return {
         "move": k, "direction": 1 if k % 2 else -1, "planned_t_f_s": planned,
         "settling_time_s": planned + 0.01, "settled": True, "late_s": 0.01,
-        "max_abs_input": 4.0, "within_limits": True, "plan_margin": 0.3, "certified": True,
+        "max_abs_input": 4.0, "within_limits": True, "plan_margin": 0.3, "checked": True,
         "true_plant_inside": True, "log_consistent": True,
         "box": {"beta_min": 0.9, "beta_max": 1.1, "alpha_min": 1.9, "alpha_max": 2.1},
         "gain_vs_fixed_percent": 100.0 * (1.0 - planned / fixed),
@@ -40,7 +40,7 @@ def _vertex_move(k: int) -> dict:
             "mean_above_own_optimum_percent": 0.5, "max_above_own_optimum_percent": 1.0,
             "true_plant_inside": 4, "outside_max_rel": 0.0, "inconsistent_logs": 0,
             "never_settled": 0, "worst_settling_s": 0.5, "max_abs_input": 4.0,
-            "beyond_limits": 0, "max_plan_margin": 0.3, "uncertified": 0}
+            "beyond_limits": 0, "max_plan_margin": 0.3, "unchecked": 0}
 
 
 def _adaptive_data(planned_last: float, fixed: float = 0.4439, own: float = 0.44) -> dict:
@@ -52,7 +52,7 @@ def _adaptive_data(planned_last: float, fixed: float = 0.4439, own: float = 0.44
                     "plan_margin": 0.3},
         "horizon_s": 1.5, "tolerance_rad": 0.01,
         "prior_box": {"beta_min": 0.8, "beta_max": 1.2, "alpha_min": 1.8, "alpha_max": 2.2},
-        "fixed_robust_t_f_s": fixed, "certified_plans": True, "sample_average": False,
+        "fixed_robust_t_f_s": fixed, "checked_plans": True, "sample_average": False,
         "gain_floor": None, "input_limits": [-5.0, 5.0],
         "nominal": {"own_optimum_s": own, "moves": moves},
         "nominal_outside_max_rel": 0.0,

@@ -189,9 +189,11 @@ class AdaptResult:
     within_limits : ndarray of bool
         Every request of the move lay in [u_min, u_max].
     plan_margin : ndarray, optional
-        The plan margin each move ran with (raised by the certificate), input units.
-    certified : ndarray of bool, optional
-        The move's plan was certified (None: no certificate was asked).
+        The plan margin each move ran with (raised by the pre-move check), input units.
+    checked : ndarray of bool, optional
+        The move's plan passed its pre-move check (:func:`check_plans`; None: no check
+        was asked). A check is a finite sample of the box, measured by
+        :func:`audit_plans`, not a proof.
     gain_floor : ndarray, shape (K,), optional
         The floor of the law's switching gain on each move (the controller's ``gain_floor``).
     sample_average : bool
@@ -227,7 +229,7 @@ class AdaptResult:
     prior: tuple[float, float, float, float]
     setting_source: str = "problem"
     plan_margin: np.ndarray | None = None
-    certified: np.ndarray | None = None
+    checked: np.ndarray | None = None
     gain_floor: np.ndarray | None = None
     sample_average: bool = False
     coulomb_boxes: np.ndarray | None = None
@@ -258,7 +260,7 @@ class AdaptResult:
                 "within_limits": bool(self.within_limits[k, i]),
                 "plan_margin": None if self.plan_margin is None
                 else float(self.plan_margin[k, i]),
-                "certified": None if self.certified is None else bool(self.certified[k, i]),
+                "checked": None if self.checked is None else bool(self.checked[k, i]),
                 "true_plant_inside": bool(self.true_plant_inside[k, i]),
                 "log_consistent": bool(self.consistent[k, i]),
                 "box": self._box_dict(k, i),
@@ -299,8 +301,8 @@ class AdaptResult:
             "moves_outside_limits": int(np.sum(~self.within_limits)),
             "worst_late_s": float(np.nanmax(settle - planned)) if np.isfinite(settle).any()
             else math.nan,
-            "uncertified_moves": None if self.certified is None
-            else int(np.sum(~self.certified)),
+            "unchecked_moves": None if self.checked is None
+            else int(np.sum(~self.checked)),
             "max_abs_input": float(np.max(self.max_abs_input)),
             "inconsistent_logs": int(np.sum(~self.consistent)),
             "mean_planned_t_f_s": np.mean(planned, axis=1).tolist(),
@@ -323,7 +325,7 @@ class AdaptResult:
                         else self.gain_floor.tolist(),
                         "sample_average": self.sample_average,
                         "friction": self.friction,
-                        "certified_plans": self.certified is not None},
+                        "checked_plans": self.checked is not None},
             "prior_box": dict(zip(BOX_KEYS, self.prior, strict=True)) | (
                 {} if self.coulomb_boxes is None else dict(zip(
                     ("coulomb_min", "coulomb_max"), self.coulomb_boxes[0, 0].tolist(),
@@ -364,22 +366,113 @@ class AdaptResult:
         }
 
 
-#: Disturbance cases of the certificate: those of ``tune``'s vertex set.
-def _certificate_cases():
+#: Disturbance cases of the check before each move: those of ``tune``'s vertex set
+#: (none, +-D, a 5 Hz sinusoid, random, Coulomb) and the ``opposing`` adversary
+#: d = -D sgn(u), which flips with the input at the plan's switch.
+def _check_cases():
     from ballscrew_opt.simulation.plant import VERTEX_CASES
 
-    return [(kind, sign) for _, kind, sign in VERTEX_CASES]
+    return [(kind, sign) for _, kind, sign in VERTEX_CASES] + [("opposing", 1.0)]
 
 
-#: Certificate search: at most this many raises of a plant's plan margin per move;
-#: each raise adds the measured excess over the limit divided by CERT_SLOPE (the
-#: largest request falls by about 0.9-1.3 V per volt of margin with the averaged
+#: Disturbance classes of the dense audit (:func:`audit_plans`).
+AUDIT_CASES = (("constant", 1.0), ("constant", -1.0), ("sinusoid", 1.0), ("random", 1.0),
+               ("opposing", 1.0))
+
+#: Check search: at most this many raises of a plant's plan margin per move;
+#: each raise adds the measured excess over the guarded limit divided by CERT_SLOPE
+#: (the largest request falls by about 0.9-1.3 V per volt of margin with the averaged
 #: feedforward, measured on the rig) plus CERT_STEP_MIN.
 CERT_ROUNDS = 8
 CERT_SLOPE = 0.8
 CERT_STEP_MIN = 0.01
-#: Raise when a certificate plant does not settle (input units).
+#: Raise when a check plant does not settle in time (input units).
 CERT_STEP_SETTLE = 0.05
+#: The check's input guard: its plants may ask at most (1 - CERT_INPUT_GUARD) of
+#: min(u_max, -u_min). The plants of a box between the checked ones asked up to
+#: 0.034 % more than the checked ones (rig, 50 Monte Carlo boxes, 200 plants each, at
+#: a limit met exactly by the checked plants); 0.2 % covers that six times over.
+CERT_INPUT_GUARD = 2e-3
+#: The band time: a plan's plants must settle within this many time constants 1/c of
+#: the sliding surface after the planned end (on s = 0 the error decays as exp(-c t),
+#: so a plant that arrives with an error of e times the band is inside it 1/c later).
+#: The check asks it of its plants, the audit of every plant it draws. Measured on 20
+#: Monte Carlo boxes of the rig, interior plants settled up to 0.80/c late with the
+#: paper's setting (c = 7.38: +109 ms) and 0.79/c with tune's (c = 81.8: +9.7 ms)
+#: (benchmarks/certificate_audit.py).
+BAND_TIME_CONSTANTS = 1.0
+
+
+def band_time_s(setting: Setting) -> float:
+    """How long after the planned end a checked plan's plants may settle, s."""
+    return BAND_TIME_CONSTANTS / float(setting.c_per_s)
+
+
+def _unit_points_check(problem: Problem) -> np.ndarray:
+    """Where in its box the check puts its plants, as fractions of each interval.
+
+    Columns (beta, alpha, f_c, L): the 4 (beta, alpha) corners x both ends of the dry
+    friction and of the load intervals that are there, and the box's centre.
+    """
+    pb = problem.plant
+    ends_f = (0.0, 1.0) if pb.has_coulomb else (0.0,)
+    ends_l = (0.0, 1.0) if pb.has_constant_load else (0.0,)
+    corners = [(b, a, f, l) for b in (0.0, 1.0) for a in (0.0, 1.0)
+               for f in ends_f for l in ends_l]
+    return np.array(corners + [(0.5, 0.5, 0.5, 0.5)])
+
+
+def box_test_plants(problem: Problem, boxes, unit_points, cases, *, separate: bool,
+                    seed: int = 0):
+    """Plants inside each box at ``unit_points`` x ``cases``, box by box.
+
+    Parameters
+    ----------
+    problem : Problem
+        D (the cases' level), the friction interval (when ``separate`` is False) and
+        the load interval.
+    boxes : sequence of 4- or 6-tuples, length n
+    unit_points : ndarray, shape (P, 4) or (n, P, 4)
+        Fractions of (beta, alpha, f_c, L) across each box's intervals (f_c: the box's
+        own when ``separate``, else the problem's).
+    cases : sequence of (kind, sign)
+        Disturbance kind and sign of its level D.
+    separate : bool
+        Boxes carry their own f_c interval (6 values).
+    seed : int
+
+    Returns
+    -------
+    plants : PlantSet, n P len(cases) plants (box 0's first)
+    owner : ndarray of int, shape (n P len(cases),)
+        The box of each plant.
+    """
+    from ballscrew_opt.simulation.plant import make_plants
+
+    pb = problem.plant
+    bx = np.asarray(boxes, dtype=float).reshape(len(boxes), -1)
+    n = bx.shape[0]
+    u = np.broadcast_to(np.asarray(unit_points, dtype=float), (n,) + np.shape(unit_points)[-2:])
+    m = u.shape[1] * len(cases)
+    owner = np.repeat(np.arange(n), m)
+
+    def across(lo, hi, frac):
+        return (lo[:, None] + frac * (hi - lo)[:, None]).repeat(len(cases), axis=1).ravel()
+
+    beta = across(bx[:, 0], bx[:, 1], u[..., 0])
+    alpha = across(bx[:, 2], bx[:, 3], u[..., 1])
+    f_lo = bx[:, 4] if separate else np.full(n, pb.coulomb_min)
+    f_hi = bx[:, 5] if separate else np.full(n, pb.coulomb_max)
+    friction = across(f_lo, f_hi, u[..., 2])
+    load = across(np.full(n, pb.constant_load_min), np.full(n, pb.constant_load_max),
+                  u[..., 3])
+    kinds = [kind for kind, _ in cases] * (n * u.shape[1])
+    levels = [sign * pb.disturbance_max for _, sign in cases] * (n * u.shape[1])
+    count = owner.size
+    plants = make_plants(beta, alpha, kinds, levels, [5.0] * count, [0.0] * count, seed=seed,
+                         friction=friction if pb.has_coulomb else None,
+                         constant_load=load if pb.has_constant_load else None)
+    return plants, owner
 
 
 def zoh_reaching_floor(problem: Problem, c_per_s: float) -> float:
@@ -400,27 +493,27 @@ def zoh_reaching_floor(problem: Problem, c_per_s: float) -> float:
 
 
 @dataclass(frozen=True)
-class Certificate:
-    """Plans of one move, each certified on its box's vertex x disturbance plants.
+class PlanCheck:
+    """Plans of one move, each checked on plants of its box x disturbance cases.
 
     Attributes (arrays of shape (n,))
     ----------
     plans : list of Trajectory
     plan_margin : ndarray
-        The margin each plan was certified with, input units.
-    certified : ndarray of bool
-        Every certificate plant of the box (4 vertices x the vertex disturbance
+        The margin each plan was checked with, input units.
+    checked : ndarray of bool
+        Every check plant of the box (:func:`_unit_points_check` x the
         cases, with the box's estimates in the law) requested inputs within
         [u_min, u_max] and settled within the horizon.
     max_abs_input : ndarray
-        Largest |u| requested by the certificate plants of the accepted plan.
+        Largest |u| requested by the check plants of the accepted plan.
     rounds : int
         Batched simulations run (one per raise).
     """
 
     plans: list
     plan_margin: np.ndarray
-    certified: np.ndarray
+    checked: np.ndarray
     max_abs_input: np.ndarray
     rounds: int
 
@@ -453,7 +546,7 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     SIGN_VELOCITY_MIN_RAD_S (1 rad/s: a real friction, Stribeck or a reversal
     within the sample, and the simulator's f_c tanh(theta'/0.1 rad/s) are smaller
     there than f_c; compensating c_hat down to theta' = 0 pushed the +-D plants of
-    a narrow f_c box along the band: 4 of 48 certificate plants never settled).
+    a narrow f_c box along the band: 4 of 48 check plants never settled).
 
     Parameters
     ----------
@@ -493,25 +586,31 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     )
 
 
-#: The name the certificate and the tests use.
+#: The name the check and the tests use.
 _box_law = box_controller
 
 
-def certify_plans(
+def check_plans(
     problem: Problem, boxes, direction: float, setting: Setting, floor: float,
     options: SimulationOptions, tolerance_rad: float, *, sample_average: bool = True,
     seed: int = 0, rounds: int = CERT_ROUNDS,
-) -> Certificate:
-    """Plan each box's move and raise its plan margin until the plan is certified.
+) -> PlanCheck:
+    """Plan each box's move and raise its plan margin until the plan passes its check.
 
-    The certificate of a plan: its box's 4 vertices x the disturbance cases of
-    ``tune``'s vertex set (none, +-D, a 5 Hz sinusoid, random, Coulomb), each run
-    in closed loop with the law on that box (one :func:`simulate` batch for all
-    boxes still searching), request inputs within [u_min, u_max] and settle
-    within the horizon. A failing plan's margin is raised by its excess over
-    the limit / CERT_SLOPE + CERT_STEP_MIN (CERT_STEP_SETTLE when it only failed
-    to settle), at most ``rounds`` times; a plan never certified is returned
-    with ``certified`` False (the caller decides what to run instead).
+    The check of a plan: plants of its box (:func:`_unit_points_check`: the 4
+    (beta, alpha) corners at both ends of the dry-friction and load intervals, and the
+    centre) x the disturbance cases of ``tune``'s vertex set and the ``opposing``
+    adversary (:func:`_check_cases`), each run in closed loop with the law on
+    that box (one :func:`simulate` batch for all boxes still searching), must request
+    at most (1 - CERT_INPUT_GUARD) min(u_max, -u_min) and settle by the planned end
+    plus the band time (:func:`band_time_s`, 1/c).
+    A failing plan's margin is raised by its excess over that guarded limit /
+    CERT_SLOPE + CERT_STEP_MIN (CERT_STEP_SETTLE when it only settled late), at most
+    ``rounds`` times; a plan that never passes is returned with ``checked`` False
+    (the caller decides what to run): the first of its plans that stayed within the
+    input guard if there was one (it failed only by settling late, which a larger
+    margin does not mend), else the last. The check is a finite sample of the
+    box, not a proof: :func:`audit_plans` measures how well it stands for the rest.
 
     Parameters
     ----------
@@ -520,9 +619,8 @@ def certify_plans(
         (beta_min, beta_max, alpha_min, alpha_max) of each plant's box, or with
         (coulomb_min, coulomb_max) after them: the plans and the law then carry
         that friction interval (compensated, d_law = D); with 4 values on a
-        problem with dry friction the friction is counted in d (D + coulomb_max).
-        Either way, on a problem with dry friction each vertex plant runs with
-        f_c at both ends of its interval (8 vertices x the cases).
+        problem with dry friction the friction is counted in d (D + coulomb_max)
+        and the check's plants take the problem's friction interval.
     direction : float
         +1 forward, -1 back.
     setting : Setting
@@ -537,36 +635,37 @@ def certify_plans(
 
     Returns
     -------
-    Certificate
+    PlanCheck
     """
     from ballscrew_opt.identification.log import identification_bound
-    from ballscrew_opt.simulation.plant import make_plants
 
     boxes = [tuple(float(v) for v in b) for b in boxes]
+    distinct = sorted(set(boxes))
+    if len(distinct) < len(boxes):  # equal boxes (the prior on move 1) checked once
+        one = check_plans(problem, distinct, direction, setting, floor, options,
+                            tolerance_rad, sample_average=sample_average, seed=seed,
+                            rounds=rounds)
+        where = {b: j for j, b in enumerate(distinct)}
+        at = [where[b] for b in boxes]
+        return PlanCheck([one.plans[j] for j in at], one.plan_margin[at], one.checked[at],
+                           one.max_abs_input[at], one.rounds)
     n = len(boxes)
     ts = problem.controller.sample_time_s
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
     u_lim = min(problem.input.u_max, -problem.input.u_min)
+    u_guarded = (1.0 - CERT_INPUT_GUARD) * u_lim
     separate = len(boxes[0]) == 6 if boxes else False
     d_law = problem.plant.disturbance_max if separate else identification_bound(problem)
-    cases = _certificate_cases()
-    pb = problem.plant
-
-    def ends(box):  # the f_c values each vertex runs with
-        if not pb.has_coulomb:
-            return (0.0,)
-        lo, hi = (box[4], box[5]) if separate else (pb.coulomb_min, pb.coulomb_max)
-        return (lo,) if lo == hi else (lo, hi)
-
-    per_box = [4 * len(cases) * len(ends(b)) for b in boxes]
-    level = problem.plant.disturbance_max
+    cases = _check_cases()
+    points = _unit_points_check(problem)
     margin = np.full(n, float(setting.plan_margin))
     used = margin.copy()  # the margin of the plan kept in plans[i]
     plans: list = [None] * n
-    certified = np.zeros(n, dtype=bool)
+    checked = np.zeros(n, dtype=bool)
     worst = np.full(n, np.nan)
     pending = np.arange(n)
     cache: dict[tuple, Trajectory | None] = {}
+    within: dict[int, tuple] = {}
     done_rounds = 0
     for _ in range(int(rounds)):
         todo = []
@@ -584,38 +683,29 @@ def certify_plans(
                 todo.append(int(i))
         if not todo:
             break
-        beta, alpha, kinds, levels, test_plans, test_boxes = [], [], [], [], [], []
-        friction = []
-        for i in todo:
-            b0, b1, a0, a1 = boxes[i][:4]
-            for b, a in ((b0, a0), (b0, a1), (b1, a0), (b1, a1)):
-                for f_c in ends(boxes[i]):
-                    for kind, sign in cases:
-                        beta.append(b)
-                        alpha.append(a)
-                        kinds.append(kind)
-                        levels.append(sign * level)
-                        friction.append(f_c)
-                        test_plans.append(plans[i])
-                        test_boxes.append(boxes[i])
-        m = len(beta)
-        test = make_plants(beta, alpha, kinds, levels, [5.0] * m, [0.0] * m, seed=seed,
-                           friction=friction if pb.has_coulomb else None)
-        law = _box_law(problem, test_plans, test_boxes, setting, floor, t_grid, sample_average,
-                       d_law)
+        test, owner = box_test_plants(problem, [boxes[i] for i in todo], points, cases,
+                                      separate=separate, seed=seed)
+        owner_box = np.asarray(todo)[owner]
+        test_plans = [plans[i] for i in owner_box]
+        law = _box_law(problem, test_plans, [boxes[i] for i in owner_box], setting, floor,
+                       t_grid, sample_average, d_law)
         metrics = simulate(law, test, options, tolerance_rad=tolerance_rad).metrics
         done_rounds += 1
-        split = np.cumsum([per_box[i] for i in todo])[:-1]
-        u_max = np.array([x.max() for x in np.split(metrics.max_abs_u_requested, split)])
-        settled = np.array([np.isfinite(x).all()
-                            for x in np.split(metrics.settling_time_s, split)])
+        deadline = np.array([p.duration_s for p in test_plans])
+        on_time = metrics.settling_time_s <= deadline + band_time_s(setting)  # NaN (never): False
+        u_max = np.full(len(todo), -np.inf)
+        np.maximum.at(u_max, owner, metrics.max_abs_u_requested)
+        late = np.zeros(len(todo), dtype=bool)
+        np.logical_or.at(late, owner, ~on_time)
         nxt = []
         for j, i in enumerate(todo):
             worst[i] = u_max[j]
-            excess = u_max[j] - u_lim
-            if excess <= 0 and settled[j]:
-                certified[i] = True
+            excess = u_max[j] - u_guarded
+            if excess <= 0 and not late[j]:
+                checked[i] = True
                 continue
+            if excess <= 0 and i not in within:  # the first plan within the input guard
+                within[i] = (plans[i], float(margin[i]), float(u_max[j]))
             margin[i] += (excess / CERT_SLOPE + CERT_STEP_MIN) if excess > 0 else \
                 CERT_STEP_SETTLE
             nxt.append(i)
@@ -627,7 +717,105 @@ def certify_plans(
 
         raise InfeasibleError("no robust plan on an identified box with plan margin "
                               f"{setting.plan_margin:g}")
-    return Certificate(plans, used, certified, worst, done_rounds)
+    # a plan that only ever failed by settling late (raising the margin cannot speed up
+    # the error's decay at rate c): the first one within the input guard is run
+    for i, (plan, eta, u_worst) in within.items():
+        if not checked[i]:
+            plans[i], used[i], worst[i] = plan, eta, u_worst
+    return PlanCheck(plans, used, checked, worst, done_rounds)
+
+
+@dataclass(frozen=True)
+class Audit:
+    """Closed-loop runs of plants drawn inside each box on its plan (:func:`audit_plans`).
+
+    Attributes (arrays of shape (n,), one entry per box, unless said)
+    ----------
+    plants : int
+        Plants run per box (points x disturbance classes).
+    max_abs_input : ndarray
+        Largest |u| requested by a plant of the box, input units.
+    latest_settling_s : ndarray
+        Latest settling time of a plant of the box minus the planned end, s (inf:
+        one never settled).
+    over_limit, late : ndarray of int
+        Plants of each box that asked more than min(u_max, -u_min), and that settled
+        later than :func:`band_time_s` after the planned end (or never).
+    """
+
+    plants: int
+    max_abs_input: np.ndarray
+    latest_settling_s: np.ndarray
+    over_limit: np.ndarray
+    late: np.ndarray
+
+    @property
+    def violations(self) -> int:
+        return int(np.sum(self.over_limit) + np.sum(self.late))
+
+
+def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
+                options: SimulationOptions, tolerance_rad: float, *, n_points: int = 200,
+                sample_average: bool = True, seed: int = 0, cases=AUDIT_CASES) -> Audit:
+    """Run ``n_points`` plants drawn uniformly inside each box x ``cases`` on its plan.
+
+    What the check of :func:`check_plans` stands for, measured: each plant has
+    (beta, alpha) and, where there are intervals, f_c and the load drawn uniformly in
+    its box; the law is that box's (as the move runs it); sinusoids have a frequency
+    drawn in MONTE_CARLO_FREQUENCY_BAND_HZ and a random phase. One batched simulation.
+
+    Parameters
+    ----------
+    problem : Problem
+    boxes : sequence of 4- or 6-tuples, length n
+    plans : list of Trajectory, length n
+        The plan each box runs (e.g. :attr:`PlanCheck.plans`).
+    setting, floor, options, tolerance_rad, sample_average
+        As :func:`check_plans`.
+    n_points : int
+        Points per box (each run with every case).
+    cases : sequence of (kind, sign)
+        Default AUDIT_CASES: +-D, sinusoid, random, opposing, all at level D.
+
+    Returns
+    -------
+    Audit
+    """
+    import dataclasses as _dc
+
+    from ballscrew_opt.identification.log import identification_bound
+    from ballscrew_opt.simulation.plant import MONTE_CARLO_FREQUENCY_BAND_HZ
+
+    boxes = [tuple(float(v) for v in b) for b in boxes]
+    n = len(boxes)
+    separate = len(boxes[0]) == 6
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(0.0, 1.0, (n, int(n_points), 4))
+    test, owner = box_test_plants(problem, boxes, points, list(cases), separate=separate,
+                                  seed=seed + 1)
+    sinus = test.sinusoid_amplitude != 0
+    test = _dc.replace(
+        test, sinusoid_frequency_hz=np.where(
+            sinus, rng.uniform(*MONTE_CARLO_FREQUENCY_BAND_HZ, test.size), 0.0),
+        sinusoid_phase_rad=rng.uniform(0.0, 2.0 * math.pi, test.size))
+    ts = problem.controller.sample_time_s
+    t_grid = np.arange(options.n_samples(ts) + 1) * ts
+    d_law = problem.plant.disturbance_max if separate else identification_bound(problem)
+    test_plans = [plans[i] for i in owner]
+    law = _box_law(problem, test_plans, [boxes[i] for i in owner], setting, floor, t_grid,
+                   sample_average, d_law)
+    metrics = simulate(law, test, options, tolerance_rad=tolerance_rad).metrics
+    u_lim = min(problem.input.u_max, -problem.input.u_min)
+    planned = np.array([p.duration_s for p in test_plans])
+    late_s = np.where(np.isfinite(metrics.settling_time_s),
+                      metrics.settling_time_s - planned, np.inf)
+    u_max = np.full(n, -np.inf)
+    np.maximum.at(u_max, owner, metrics.max_abs_u_requested)
+    latest = np.full(n, -np.inf)
+    np.maximum.at(latest, owner, late_s)
+    over = np.bincount(owner, metrics.max_abs_u_requested > u_lim, minlength=n).astype(int)
+    late = np.bincount(owner, late_s > band_time_s(setting), minlength=n).astype(int)
+    return Audit(int(n_points) * len(cases), u_max, latest, over, late)
 
 
 def adapt(
@@ -686,8 +874,8 @@ def adapt(
         sample, so a switch of the plan inside a sample no longer leaves a
         velocity error (docs/adaptive.md; False: the stock eq (4)).
     certify : bool, default True
-        Before each move, raise each plan's margin until :func:`certify_plans`
-        certifies it on its box's vertex x disturbance plants.
+        Before each move, raise each plan's margin until it passes :func:`check_plans`
+        on plants of its box x disturbance cases.
     reaching_floor : bool, default True
         Keep the switching gain's model-error part at least :func:`zoh_reaching_floor`
         (the controller's ``gain_floor``) on every move.
@@ -753,7 +941,7 @@ def adapt(
     consistent = np.zeros(shape, dtype=bool)
     within = np.zeros(shape, dtype=bool)
     margins = np.empty(shape)
-    certified = np.zeros(shape, dtype=bool)
+    checked = np.zeros(shape, dtype=bool)
     all_boxes = np.empty(shape + (4,))
     coulomb_boxes = np.empty(shape + (2,)) if pb.has_coulomb else None
     history_polys = []
@@ -765,9 +953,9 @@ def adapt(
         floor = zoh_reaching_floor(problem, st.c_per_s) if reaching_floor else 0.0
         etas.append(floor)
         if certify:
-            cert = certify_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
+            cert = check_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
                                  sample_average=sample_average, seed=1000 + k)
-            plans, margins[k], certified[k] = cert.plans, cert.plan_margin, cert.certified
+            plans, margins[k], checked[k] = cert.plans, cert.plan_margin, cert.checked
         else:
             plans = robust_plans(problem, boxes, st.plan_margin, direction)
             if any(p is None for p in plans):
@@ -817,7 +1005,7 @@ def adapt(
     return AdaptResult(planned, settle, max_u, all_boxes, inside, consistent, within, own, fixed,
                        history_polys, setting, plants, float(tolerance_rad), float(horizon_s),
                        prior, setting_source, plan_margin=margins,
-                       certified=certified if certify else None,
+                       checked=checked if certify else None,
                        gain_floor=np.array(etas), sample_average=sample_average,
                        coulomb_boxes=coulomb_boxes, own_coulomb=own_c,
                        friction=None if not pb.has_coulomb

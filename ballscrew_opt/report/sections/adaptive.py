@@ -113,8 +113,8 @@ def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: i
             "beyond_limits": int(np.sum(~result.within_limits[k, 1:])),
             "max_plan_margin": (None if result.plan_margin is None
                                 else float(np.max(result.plan_margin[k, 1:]))),
-            "uncertified": (None if result.certified is None
-                            else int(np.sum(~result.certified[k, 1:]))),
+            "unchecked": (None if result.checked is None
+                            else int(np.sum(~result.checked[k, 1:]))),
         })
     figure = result.figure_data(0)
     data = {
@@ -126,7 +126,7 @@ def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: i
         "tolerance_rad": result.tolerance_rad,
         "prior_box": dict(zip(BOX_KEYS, result.prior, strict=True)),
         "fixed_robust_t_f_s": fixed,
-        "certified_plans": result.certified is not None,
+        "checked_plans": result.checked is not None,
         "sample_average": result.sample_average,
         "gain_floor": None if result.gain_floor is None else result.gain_floor.tolist(),
         "input_limits": [problem.input.u_min, problem.input.u_max],
@@ -165,7 +165,7 @@ def figures(run: Run) -> None:
 
 # --- the text ---------------------------------------------------------------------------
 def _margin_text(move: dict, base: float) -> str:
-    """The planner margin a move ran with, "(raised)" when the certificate raised it."""
+    """The planner margin a move ran with, "(raised)" when the pre-move check raised it."""
     margin = move.get("plan_margin")
     if margin is None:
         return "–"
@@ -175,9 +175,11 @@ def _margin_text(move: dict, base: float) -> str:
 def _adapt_options(ad: dict) -> str:
     """What `adapt` did beyond the plain eq (4) loop (its defaults, docs/adaptive.md)."""
     parts = []
-    if ad.get("certified_plans"):
-        parts.append("each plan's margin is raised until the plan is certified on its box's "
-                     "vertex × disturbance plants (inputs within the limits, settled)")
+    if ad.get("checked_plans"):
+        parts.append("each plan's margin is raised until the plan passes a check on plants of "
+                     "its box (corners and centre) × disturbance cases: inputs within 99.8 % "
+                     "of the limits, settled by the planned end plus 1/c (a finite sample, "
+                     "audited on 200 interior plants per box, not a proof)")
     if ad.get("sample_average"):
         parts.append("the law is fed f′ averaged over each hold")
     floor = ad.get("gain_floor") or []
@@ -246,7 +248,7 @@ def blocks(data: dict, titles: dict) -> list[Block]:
             f"{m['true_plant_inside']} of {n}", str(m["inconsistent_logs"]),
             str(m["never_settled"]), seconds_or_never(m["worst_settling_s"], 4),
             num(m["max_abs_input"], 3), str(m["beyond_limits"]),
-            "–" if m.get("uncertified") is None else str(m["uncertified"]),
+            "–" if m.get("unchecked") is None else str(m["unchecked"]),
         ))
     moves = ad["moves"]
     last = nominal["moves"][-1]
@@ -313,14 +315,14 @@ def blocks(data: dict, titles: dict) -> list[Block]:
               tuple(rows),
               caption="Box-centre plant, move by move: the box the move was planned on "
                       "(width in % of the prior's), the planner margin it ran with (raised "
-                      "when the setting's did not certify the plan), its planned time "
+                      "when the setting's plan did not pass its check), its planned time "
                       "against the fixed robust plan and the own optimum, when it settled, "
                       "the largest input asked.",
               align=("r", "l", "l", "l") + ("r",) * 8 + ("l",)),
         Table(("move", "mean planned t_f (s)", "vs fixed", "vs own optimum, mean / max",
                "true plant inside", "inconsistent logs", "never settled",
                "worst settling (s)", "max |u| requested", "moves beyond the limits",
-               "plans not certified"),
+               "plans not passing the check"),
               tuple(vrows),
               caption=f"The {n} vertex × disturbance plants, move by move (an inconsistent "
                       "log, one no plant of the set explains, keeps the box: none should "
