@@ -31,9 +31,8 @@ def audit_problem(path: str, n_boxes: int, n_points: int, moves: int, seed: int,
                   setting_name: str = "problem") -> dict:
     from ballscrew_opt.api import adapt_setting
     from ballscrew_opt.problem_io import load_problem
-    from ballscrew_opt.simulation.batch import SimulationOptions
     from ballscrew_opt.simulation.plant import monte_carlo_plants
-    from ballscrew_opt.studies.adapt import adapt, audit_plans, robust_plans
+    from ballscrew_opt.studies.adapt import adapt, audit_adapt
 
     problem = load_problem(path)
     setting = adapt_setting(problem, setting_name)
@@ -41,23 +40,14 @@ def audit_problem(path: str, n_boxes: int, n_points: int, moves: int, seed: int,
     start = time.perf_counter()
     result = adapt(problem, plants, moves, setting)
     t_adapt = time.perf_counter() - start
-    options = SimulationOptions(result.horizon_s, substeps=result.substeps)
     out = {"problem": path, "boxes": 0, "plants": 0, "over_limit": 0, "late": 0,
            "unchecked_plans": 0, "max_abs_input": -np.inf, "latest_settling_s": -np.inf,
            "adapt_s": t_adapt}
     start = time.perf_counter()
-    for k in range(1, moves):
-        direction = 1.0 if k % 2 == 0 else -1.0
-        boxes = result.boxes[k]
-        if result.friction == "separate":
-            boxes = np.concatenate([boxes, result.coulomb_boxes[k]], axis=1)
-        boxes = [tuple(b) for b in boxes]
-        plans = robust_plans(problem, boxes, result.plan_margin[k], direction)
-        audit = audit_plans(problem, boxes, plans, result.setting, float(result.gain_floor[k]),
-                            options, result.tolerance_rad, n_points=n_points,
-                            sample_average=result.sample_average, seed=seed + 17 * k)
-        checked = result.checked[k]
-        out["boxes"] += len(boxes)
+    audits = audit_adapt(problem, result, n_points=n_points, seed=seed)
+    for k in range(1, moves):  # move 1's boxes are the prior (not Monte Carlo boxes)
+        audit, checked = audits[k], result.checked[k]
+        out["boxes"] += checked.size
         out["unchecked_plans"] += int(np.sum(~checked))
         out["plants"] += audit.plants * int(np.sum(checked))
         out["over_limit"] += int(np.sum(audit.over_limit[checked]))

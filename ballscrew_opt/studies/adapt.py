@@ -397,9 +397,9 @@ CERT_INPUT_GUARD = 2e-3
 #: the sliding surface after the planned end (on s = 0 the error decays as exp(-c t),
 #: so a plant that arrives with an error of e times the band is inside it 1/c later).
 #: The check asks it of its plants, the audit of every plant it draws. Measured on 20
-#: Monte Carlo boxes of the rig, interior plants settled up to 0.80/c late with the
-#: paper's setting (c = 7.38: +109 ms) and 0.79/c with tune's (c = 81.8: +9.7 ms)
-#: (benchmarks/certificate_audit.py).
+#: Monte Carlo boxes x 1000 interior plants (benchmarks/certificate_audit.py, the
+#: paper's setting, c = 7.38, 1/c = 136 ms): the latest settled 113 ms after the plan
+#: on the rig, 52 ms on the dry-friction problem.
 BAND_TIME_CONSTANTS = 1.0
 
 
@@ -816,6 +816,31 @@ def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
     over = np.bincount(owner, metrics.max_abs_u_requested > u_lim, minlength=n).astype(int)
     late = np.bincount(owner, late_s > band_time_s(setting), minlength=n).astype(int)
     return Audit(int(n_points) * len(cases), u_max, latest, over, late)
+
+
+def audit_adapt(problem: Problem, result: AdaptResult, *, n_points: int = 200,
+                seed: int = 0) -> list[Audit]:
+    """:func:`audit_plans` on every move of an :func:`adapt` run, as it ran.
+
+    Each move's boxes are re-planned with the margins the run used (the same exact
+    plans) and run with ``n_points`` interior plants per box x AUDIT_CASES, under the
+    run's setting, gain floor, horizon and substeps. Returns one Audit per move (move
+    1's boxes are the prior).
+    """
+    options = SimulationOptions(result.horizon_s, substeps=result.substeps)
+    audits = []
+    for k in range(result.n_moves):
+        direction = 1.0 if k % 2 == 0 else -1.0
+        boxes = result.boxes[k]
+        if result.friction == "separate":
+            boxes = np.concatenate([boxes, result.coulomb_boxes[k]], axis=1)
+        boxes = [tuple(b) for b in boxes]
+        plans = robust_plans(problem, boxes, result.plan_margin[k], direction)
+        floor = 0.0 if result.gain_floor is None else float(result.gain_floor[k])
+        audits.append(audit_plans(problem, boxes, plans, result.setting, floor, options,
+                                  result.tolerance_rad, n_points=n_points,
+                                  sample_average=result.sample_average, seed=seed + 17 * k))
+    return audits
 
 
 def adapt(
