@@ -208,6 +208,8 @@ def adapt(
                       f"{result.fixed_robust_t_f_s:.5f} s; own%: above each plant's own robust "
                       "optimum (same D and plan margin); in%: true plant inside the box; "
                       "settle s: worst.", markup=False)
+    if result.checked is not None:
+        console.print(_check_text(result), markup=False)
     s = result.setting
     console.print(f"setting ({setting}): c {s.c_per_s:g} 1/s, eta {s.reaching_margin:g}, phi "
                   f"{s.boundary_layer_rad_s:g} rad/s, plan margin {s.plan_margin:g}; band "
@@ -215,3 +217,20 @@ def adapt(
     if plot is not None:
         console.print(f"figure written to {plot}", markup=False)
 
+
+def _check_text(result) -> str:
+    """What the pre-move check found: which moves' plans did not pass it."""
+    from ballscrew_opt.studies.adapt import CERT_INPUT_GUARD, band_time_s
+
+    rule = (f"its plants (box corners and centre x 7 disturbance cases) ask at most "
+            f"{100 * (1 - CERT_INPUT_GUARD):g} % of the limit and settle within "
+            f"{1e3 * band_time_s(result.setting):.3g} ms (1/c) of the planned end")
+    failed = (~result.checked).sum(axis=1)
+    if not failed.any():
+        return f"every plan passed its pre-move check: {rule}."
+    n = result.plants.size
+    where = ", ".join(f"move {k + 1}" + ("" if n == 1 else f" ({failed[k]} of {n})")
+                      for k in range(result.n_moves) if failed[k])
+    return (f"not passing the pre-move check ({rule}): {where}; such a plan runs at its "
+            "first margin within the input guard (a check is a sample of the box, not a "
+            "proof; docs/adaptive.md).")
