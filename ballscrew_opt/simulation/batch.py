@@ -443,6 +443,8 @@ def simulate(
     progress_every: int = 50,
     chunk_plants: int = CHUNK_PLANTS,
     limit: bool = True,
+    start_rad=None,
+    start_rad_s=None,
 ) -> SimulationRun:
     """Simulate in chunks; keep the metrics of every plant and the histories asked for.
 
@@ -462,12 +464,23 @@ def simulate(
         Plants simulated at once (bounds the memory of the buffers).
     limit : bool, default True
         Refuse a request beyond the caps of :func:`check_limits`.
+    start_rad, start_rad_s : array_like, shape (n,) or scalar, optional
+        theta(0) and theta'(0) of each plant in the move's frame (the plan starts at
+        0), rad and rad/s; default 0 (at rest on the plan's start). A move that
+        starts where the last one stopped starts off by that move's final error.
 
     Returns
     -------
     SimulationRun
     """
     n = plants.size
+    start = None
+    if start_rad is not None or start_rad_s is not None:
+        start = tuple(np.ascontiguousarray(np.broadcast_to(
+            np.asarray(0.0 if x is None else x, dtype=float), (n,))) for x in (start_rad,
+                                                                          start_rad_s))
+        if not all(np.all(np.isfinite(x)) for x in start):
+            raise SpecError("`start_rad` and `start_rad_s` must be finite for every plant")
     if history is None:
         hist_index = np.zeros(0, dtype=np.intp)
     elif isinstance(history, str):
@@ -489,7 +502,7 @@ def simulate(
     n_samples = options.n_samples(ts)
     with np.errstate(all="ignore"):  # a diverging run ends as inf/NaN: "never settles"
         sim = _Simulation(controller, plants, options, n_samples, tolerance_rad, hist_index,
-                          progress, progress_every, int(chunk_plants))
+                          progress, progress_every, int(chunk_plants), start)
         sim.run()
     return sim.result()
 
@@ -516,8 +529,12 @@ class _Simulation:
     """One call of :func:`simulate`: tables, chunks, results."""
 
     def __init__(self, controller, plants: PlantSet, options: SimulationOptions,
-                 n_samples: int, tolerance_rad, hist_index, progress, progress_every, chunk):
+                 n_samples: int, tolerance_rad, hist_index, progress, progress_every, chunk,
+                 start=None):
         self.controller, self.plants, self.options = controller, plants, options
+        zero = np.zeros(plants.size)
+        self.start = start
+        self.theta0, self.omega0 = (zero, zero) if start is None else start
         self.n_samples, self.tolerance_rad = n_samples, tolerance_rad
         self.hist_index = hist_index
         self.progress, self.progress_every = progress, max(1, int(progress_every))
@@ -578,7 +595,7 @@ class _Simulation:
         wanted, metrics = self.hist_index, self.metrics
         self.__init__(self.controller, self.plants, self.options, self.n_samples, None,
                       np.arange(1, dtype=np.intp), self.progress, self.progress_every,
-                      self.chunk)
+                      self.chunk, self.start)
         self.run()
         full = self.result().history
         metrics.set_result(compute_metrics(full, metrics.tolerance_rad))
@@ -658,10 +675,10 @@ class _Simulation:
             rnd = float(plants.random_amplitude[i])
             opp = float(plants.opposing_amplitude[i])  # d = -opp sgn(u), held
             xi_col = xi_all[:, i].tolist() if xi_all is not None else None
-            th, om = 0.0, 0.0
-            th_list, om_list = [0.0], [0.0]
+            th, om = float(self.theta0[i]), float(self.omega0[i])
+            th_list, om_list = [th], [om]
             ureq_list, uapp_list, s_list = [], [], []
-            prev = 0.0 if enc_step is None else math.floor(0.0 / enc_step) * enc_step
+            prev = 0.0 if enc_step is None else math.floor(th / enc_step) * enc_step
 
             has_sin, has_rnd = amp != 0.0, rnd != 0.0 and xi_col is not None
             for k in range(big_n):
@@ -791,20 +808,21 @@ class _Chunk:
         # (w; measured theta') as one pair
         z = np.zeros((3, n))
         om, th = z[1], z[2]
+        om[:], th[:] = sim.omega0[self.index], sim.theta0[self.index]
         # block buffers: row 0 holds the last instant of the previous block
         th_blk = np.empty((block + 1, n))
-        th_blk[0] = 0.0
+        th_blk[0] = th
         ureq_blk, uapp_blk = np.empty((block, n)), np.empty((block, n))
         om_blk = np.empty((block + 1, n)) if keep_hist else None
         s_blk = np.empty((block, n)) if keep_hist else None
         if keep_hist:
-            om_blk[0] = 0.0
+            om_blk[0] = om
         acc = sim.metrics.chunk(self.index) if sim.metrics is not None else None
         if acc is not None:
             acc.add_theta(th_blk[:1])
         if keep_hist:
-            sim.h_theta[0, self.hist_dest] = 0.0
-            sim.h_omega[0, self.hist_dest] = 0.0
+            sim.h_theta[0, self.hist_dest] = th[self.hist_cols]
+            sim.h_omega[0, self.hist_dest] = om[self.hist_cols]
         # drives u + d_time at the RK4 nodes: one row per node when sinusoid plants
         # need their own node values, else one row for every node
         ns = self.n_sin
@@ -864,7 +882,7 @@ class _Chunk:
             enc_step = 2.0 * math.pi / opts.encoder_counts_per_rev
             meas_th = np.empty(n)
             wv = np.empty((2, n))  # (w; measured theta')
-            prev = np.floor(np.zeros(n) / enc_step) * enc_step
+            prev = np.floor(th / enc_step) * enc_step
         dac_step = None
         if opts.dac_bits is not None:
             dac_step = (c.u_max - c.u_min) / (2.0 ** opts.dac_bits - 1.0)

@@ -210,6 +210,9 @@ class AdaptResult:
         The settling band (``SettlingBand.to_dict()``: rad, m, counts, source).
     substeps : int, optional
         RK4 steps per sample of every simulation of the run.
+    start_rad : ndarray, shape (K, n), optional
+        Where each move started in its frame as the controller knew it (the encoder's
+        count of the last move's end, its lower edge), rad; the check ran from there.
     """
 
     planned_t_f_s: np.ndarray
@@ -237,6 +240,7 @@ class AdaptResult:
     friction: str | None = None
     band: dict | None = None
     substeps: int | None = None
+    start_rad: np.ndarray | None = None
 
     @property
     def n_moves(self) -> int:
@@ -593,7 +597,7 @@ _box_law = box_controller
 def check_plans(
     problem: Problem, boxes, direction: float, setting: Setting, floor: float,
     options: SimulationOptions, tolerance_rad: float, *, sample_average: bool = True,
-    seed: int = 0, rounds: int = CERT_ROUNDS,
+    seed: int = 0, rounds: int = CERT_ROUNDS, start_rad=None,
 ) -> PlanCheck:
     """Plan each box's move and raise its plan margin until the plan passes its check.
 
@@ -632,6 +636,10 @@ def check_plans(
         Horizon, substeps and quantisation of the move.
     tolerance_rad : float
         Settling band, rad.
+    start_rad : array_like, shape (n,), optional
+        Where each box's move starts in its frame (the plan starts at 0), as the
+        controller knows it (the encoder's reading): the check's plants start there,
+        at rest. Default 0.
 
     Returns
     -------
@@ -640,15 +648,17 @@ def check_plans(
     from ballscrew_opt.identification.log import identification_bound
 
     boxes = [tuple(float(v) for v in b) for b in boxes]
-    distinct = sorted(set(boxes))
+    starts = [0.0] * len(boxes) if start_rad is None else [float(x) for x in start_rad]
+    keys = list(zip(boxes, starts, strict=True))
+    distinct = sorted(set(keys))
     if len(distinct) < len(boxes):  # equal boxes (the prior on move 1) checked once
-        one = check_plans(problem, distinct, direction, setting, floor, options,
-                            tolerance_rad, sample_average=sample_average, seed=seed,
-                            rounds=rounds)
-        where = {b: j for j, b in enumerate(distinct)}
-        at = [where[b] for b in boxes]
+        one = check_plans(problem, [b for b, _ in distinct], direction, setting, floor,
+                          options, tolerance_rad, sample_average=sample_average, seed=seed,
+                          rounds=rounds, start_rad=[x for _, x in distinct])
+        where = {key: j for j, key in enumerate(distinct)}
+        at = [where[key] for key in keys]
         return PlanCheck([one.plans[j] for j in at], one.plan_margin[at], one.checked[at],
-                           one.max_abs_input[at], one.rounds)
+                         one.max_abs_input[at], one.rounds)
     n = len(boxes)
     ts = problem.controller.sample_time_s
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
@@ -689,7 +699,8 @@ def check_plans(
         test_plans = [plans[i] for i in owner_box]
         law = _box_law(problem, test_plans, [boxes[i] for i in owner_box], setting, floor,
                        t_grid, sample_average, d_law)
-        metrics = simulate(law, test, options, tolerance_rad=tolerance_rad).metrics
+        metrics = simulate(law, test, options, tolerance_rad=tolerance_rad,
+                           start_rad=np.asarray(starts)[owner_box]).metrics
         done_rounds += 1
         deadline = np.array([p.duration_s for p in test_plans])
         on_time = metrics.settling_time_s <= deadline + band_time_s(setting)  # NaN (never): False
@@ -756,7 +767,8 @@ class Audit:
 
 def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
                 options: SimulationOptions, tolerance_rad: float, *, n_points: int = 200,
-                sample_average: bool = True, seed: int = 0, cases=AUDIT_CASES) -> Audit:
+                sample_average: bool = True, seed: int = 0, cases=AUDIT_CASES,
+                start_rad=None) -> Audit:
     """Run ``n_points`` plants drawn uniformly inside each box x ``cases`` on its plan.
 
     What the check of :func:`check_plans` stands for, measured: each plant has
@@ -776,6 +788,8 @@ def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
         Points per box (each run with every case).
     cases : sequence of (kind, sign)
         Default AUDIT_CASES: +-D, sinusoid, random, opposing, all at level D.
+    start_rad : array_like, shape (n,), optional
+        Where each box's move starts (its plants start there at rest), rad; default 0.
 
     Returns
     -------
@@ -804,7 +818,9 @@ def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
     test_plans = [plans[i] for i in owner]
     law = _box_law(problem, test_plans, [boxes[i] for i in owner], setting, floor, t_grid,
                    sample_average, d_law)
-    metrics = simulate(law, test, options, tolerance_rad=tolerance_rad).metrics
+    start = np.zeros(n) if start_rad is None else np.asarray(start_rad, dtype=float)
+    metrics = simulate(law, test, options, tolerance_rad=tolerance_rad,
+                       start_rad=start[owner]).metrics
     u_lim = min(problem.input.u_max, -problem.input.u_min)
     planned = np.array([p.duration_s for p in test_plans])
     late_s = np.where(np.isfinite(metrics.settling_time_s),
@@ -839,7 +855,9 @@ def audit_adapt(problem: Problem, result: AdaptResult, *, n_points: int = 200,
         floor = 0.0 if result.gain_floor is None else float(result.gain_floor[k])
         audits.append(audit_plans(problem, boxes, plans, result.setting, floor, options,
                                   result.tolerance_rad, n_points=n_points,
-                                  sample_average=result.sample_average, seed=seed + 17 * k))
+                                  sample_average=result.sample_average, seed=seed + 17 * k,
+                                  start_rad=None if result.start_rad is None
+                                  else result.start_rad[k]))
     return audits
 
 
@@ -861,6 +879,7 @@ def adapt(
     certify: bool = True,
     reaching_floor: bool = True,
     separate_friction: bool = True,
+    consecutive: bool = True,
 ) -> AdaptResult:
     """Simulate ``moves`` moves back and forth, re-planning on the identified box.
 
@@ -911,6 +930,12 @@ def adapt(
         the friction in d (|d| <= D + coulomb_max) for the identifier and the law,
         the planner keeping the problem's friction interval. No effect without
         friction.
+    consecutive : bool, default True
+        Each move starts where the previous one stopped (its final error, and any
+        speed left at the end of its horizon, carried over; the identifier takes the
+        start's position inside its count and its speed as unknown, within the
+        largest |theta'| of any plant). False: every move starts on its nominal start
+        exactly, on a count's edge, at rest.
 
     Returns
     -------
@@ -971,15 +996,23 @@ def adapt(
     coulomb_boxes = np.empty(shape + (2,)) if pb.has_coulomb else None
     history_polys = []
     prior_dict = dict(zip(BOX_KEYS, prior, strict=True))
+    # where each plant is (absolute, rad) and how fast it moves when a move ends
+    theta_end, omega_end = np.zeros(n), np.zeros(n)
+    start_known = np.zeros(shape)
     etas = []
     for k in range(int(moves)):
         direction = 1.0 if k % 2 == 0 else -1.0
+        origin = 0.0 if direction > 0 else problem.move.distance_rad
+        # where the controller knows the move starts: the encoder's count of the end of
+        # the last move, in this move's frame (its lower edge)
+        start_known[k] = np.floor(theta_end / q) * q - origin if consecutive else 0.0
         st = setting if k == 0 else later
         floor = zoh_reaching_floor(problem, st.c_per_s) if reaching_floor else 0.0
         etas.append(floor)
         if certify:
             cert = check_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
-                                 sample_average=sample_average, seed=1000 + k)
+                               sample_average=sample_average, seed=1000 + k,
+                               start_rad=start_known[k])
             plans, margins[k], checked[k] = cert.plans, cert.plan_margin, cert.checked
         else:
             plans = robust_plans(problem, boxes, st.plan_margin, direction)
@@ -999,27 +1032,40 @@ def adapt(
             inside[k] &= ((coulomb_boxes[k, :, 0] <= own_c[:, 0])
                           & (own_c[:, 1] <= coulomb_boxes[k, :, 1]))
         law = _box_law(problem, plans, boxes, st, floor, t_grid, sample_average, d_law)
-        run = simulate(law, plants, options, tolerance_rad=tolerance_rad, history="all")
+        # the move's frame: its plan starts at 0 at the nominal start (0 or r); the plant
+        # starts where the last move left it (consecutive) or on the start exactly
+        run = simulate(law, plants, options, tolerance_rad=tolerance_rad, history="all",
+                       start_rad=theta_end - origin, start_rad_s=omega_end)
         metrics, hist = run.metrics, run.history
         settle[k] = metrics.settling_time_s
         max_u[k] = metrics.max_abs_u_requested
         u_req = hist.u_requested
         within[k] = np.all((u_req >= problem.input.u_min) & (u_req <= problem.input.u_max),
                            axis=0)
-        counts = np.floor(hist.theta_rad[:-1] / q)
-        counts[0] = 0.0
-        # every move of this loop starts at theta = 0 exactly, on a count's edge (the
-        # identifier's default takes the start anywhere inside its count: issue 18)
+        # the log: the absolute encoder's counts from the move's first count. Started where
+        # the last move stopped, the start lies anywhere inside its count and the axis
+        # may still creep: the identifier takes both as unknown (start offset in [0, 1)
+        # count, |theta'(0)| <= the largest speed any plant had at the start)
+        # (not consecutive: from theta = 0 exactly, on a count's edge of the move's frame)
+        absolute = np.floor(((origin if consecutive else 0.0) + hist.theta_rad[:-1]) / q)
+        counts = absolute - absolute[0]
+        if consecutive:
+            start_kw = dict(start_speed_max=float(np.max(np.abs(omega_end))))
+            theta_end = origin + hist.theta_rad[-1]
+            omega_end = hist.theta_dot_rad_s[-1].copy()
+        else:
+            start_kw = dict(start_offset_counts=START_ON_EDGE)
+            theta_end = np.full(n, origin + problem.move.distance_rad * direction)
         # the known constant load (gravity) is a term of its own, not part of |d|
         load = (pb.constant_load_min, pb.constant_load_max)
         cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict,
-                                constant_load=load, start_offset_counts=START_ON_EDGE)
+                                constant_load=load, **start_kw)
         ids = identify(cons, polys, clamps=[tuple(b[:4]) for b in boxes])
         if separate:  # (beta, alpha, f_c) on each polygon's box, |d| <= D (LPs per plant)
             # the simulator's friction is f_c sgn(theta') exactly (stiction, no smoothing)
             ids = [refine_friction(r, counts[:, i], hist.u_applied[:, i], ts, counts_rev,
                                    pb.disturbance_max, boxes[i][4:6], constant_load=load,
-                                   start_offset_counts=START_ON_EDGE)
+                                   **start_kw)
                    for i, r in enumerate(ids)]
         consistent[k] = [r.consistent for r in ids]
         polys = [r.polygon if r.consistent else polys[i] for i, r in enumerate(ids)]
@@ -1035,7 +1081,8 @@ def adapt(
                        coulomb_boxes=coulomb_boxes, own_coulomb=own_c,
                        friction=None if not pb.has_coulomb
                        else ("separate" if separate else "in d"),
-                       band=settle_band.to_dict(), substeps=int(options.substeps))
+                       band=settle_band.to_dict(), substeps=int(options.substeps),
+                       start_rad=start_known)
 
 
 def robust_plan(problem: Problem, box, margin: float, direction: float = 1.0) -> Trajectory:
