@@ -6,8 +6,9 @@ The check runs a few plants of each box (corners, centre) x disturbance cases; h
 phase, random, and the opposing adversary: 20,000 plants per problem, on the plans
 that passed the check. None may ask more than the input limit (the check keeps its
 plants within 99.8 % of it) nor settle later than the band time 1/c after the
-planned end. Measured (benchmarks/certificate_audit.py): rig max 4.9795 V, latest
-+113 ms (1/c = 136 ms); dry friction max 4.9793 V, latest +52 ms.
+planned end. Measured (benchmarks/check_audit.py, each move starting where the
+last stopped): rig max 4.9795 V, latest +130 ms (1/c = 136 ms); dry friction max
+4.9797 V, latest -1.8 ms.
 """
 
 import numpy as np

@@ -401,9 +401,9 @@ CERT_INPUT_GUARD = 2e-3
 #: the sliding surface after the planned end (on s = 0 the error decays as exp(-c t),
 #: so a plant that arrives with an error of e times the band is inside it 1/c later).
 #: The check asks it of its plants, the audit of every plant it draws. Measured on 20
-#: Monte Carlo boxes x 1000 interior plants (benchmarks/certificate_audit.py, the
-#: paper's setting, c = 7.38, 1/c = 136 ms): the latest settled 113 ms after the plan
-#: on the rig, 52 ms on the dry-friction problem.
+#: Monte Carlo boxes x 1000 interior plants (benchmarks/check_audit.py, the
+#: paper's setting, c = 7.38, 1/c = 136 ms): the latest settled 130 ms after the plan
+#: on the rig, 1.8 ms before it on the dry-friction problem.
 BAND_TIME_CONSTANTS = 1.0
 
 

@@ -8,8 +8,8 @@ adversary (:func:`ballscrew_opt.studies.adapt.audit_plans`). Prints, per problem
 plants run, how many asked more than the input limit, how many settled more than
 AUDIT_LATE_SAMPLES samples after the planned end, and the extremes.
 
-    .venv/bin/python benchmarks/certificate_audit.py                 # 20 boxes, 200 points
-    .venv/bin/python benchmarks/certificate_audit.py --boxes 50 --points 200 --json
+    .venv/bin/python benchmarks/check_audit.py                 # 20 boxes, 200 points
+    .venv/bin/python benchmarks/check_audit.py --boxes 50 --points 200 --json
 """
 
 from __future__ import annotations
