@@ -219,11 +219,11 @@ def move_constraints(
         exactly on a count edge (a simulation started at theta = 0 and floored
         from there, the assumption before issue 18). Only the from-rest family
         depends on it (the offset cancels in a second difference).
-    start_speed_max : float, default 0
-        Bound on |theta'(0)|, rad/s, for a start known to be at rest only up to
-        it (0: at rest). The from-rest identity gains beta theta'(0) t_k, so the
-        coefficient of beta widens by start_speed_max t_k on each side; the
-        speed bound of the quadrature error grows by it too.
+    start_speed_max : float or array_like, shape (n,), default 0
+        Bound on |theta'(0)|, rad/s (one per plant, or one for all), for a start
+        known to be at rest only up to it (0: at rest). The from-rest identity gains
+        beta theta'(0) t_k, so the coefficient of beta widens by start_speed_max t_k
+        on each side; the speed bound of the quadrature error grows by it too.
 
     Returns
     -------
@@ -312,10 +312,10 @@ def _start_arguments(start_offset_counts, start_speed_max) -> tuple[float, float
     if not (0.0 <= s_lo <= s_hi <= 1.0):
         raise SpecError(f"start_offset_counts ({s_lo!r}, {s_hi!r}) must satisfy "
                         "0 <= s_lo <= s_hi <= 1 (fractions of a count)")
-    v0 = float(start_speed_max)
-    if not (math.isfinite(v0) and v0 >= 0.0):
+    v0 = np.asarray(start_speed_max, dtype=float)
+    if not (np.all(np.isfinite(v0)) and np.all(v0 >= 0.0)):
         raise SpecError(f"start_speed_max ({start_speed_max!r}) must be a finite number >= 0")
-    return s_lo, s_hi, v0
+    return s_lo, s_hi, float(v0) if v0.ndim == 0 else v0
 
 
 def _prior_arrays(prior, n: int):

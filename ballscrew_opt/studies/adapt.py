@@ -31,6 +31,7 @@ import numpy as np
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.identification.bounds import (
     SIGN_VELOCITY_MIN_RAD_S,
+    START_ANYWHERE,
     START_ON_EDGE,
     Polygon,
     identify,
@@ -933,9 +934,9 @@ def adapt(
     consecutive : bool, default True
         Each move starts where the previous one stopped (its final error, and any
         speed left at the end of its horizon, carried over; the identifier takes the
-        start's position inside its count and its speed as unknown, within the
-        largest |theta'| of any plant). False: every move starts on its nominal start
-        exactly, on a count's edge, at rest.
+        start's position inside its count and its speed as unknown, the speed
+        within what the plant had left at the end of the last move). False: every
+        move starts on its nominal start exactly, on a count's edge, at rest.
 
     Returns
     -------
@@ -1045,27 +1046,30 @@ def adapt(
         # the log: the absolute encoder's counts from the move's first count. Started where
         # the last move stopped, the start lies anywhere inside its count and the axis
         # may still creep: the identifier takes both as unknown (start offset in [0, 1)
-        # count, |theta'(0)| <= the largest speed any plant had at the start)
+        # count, |theta'(0)| <= the speed the plant had left at the end of the last move)
         # (not consecutive: from theta = 0 exactly, on a count's edge of the move's frame)
         absolute = np.floor(((origin if consecutive else 0.0) + hist.theta_rad[:-1]) / q)
         counts = absolute - absolute[0]
         if consecutive:
-            start_kw = dict(start_speed_max=float(np.max(np.abs(omega_end))))
+            start_speed = np.abs(omega_end)  # each plant's own (batch-independent)
             theta_end = origin + hist.theta_rad[-1]
             omega_end = hist.theta_dot_rad_s[-1].copy()
         else:
-            start_kw = dict(start_offset_counts=START_ON_EDGE)
+            start_speed = np.zeros(n)
             theta_end = np.full(n, origin + problem.move.distance_rad * direction)
         # the known constant load (gravity) is a term of its own, not part of |d|
         load = (pb.constant_load_min, pb.constant_load_max)
+        offset = START_ANYWHERE if consecutive else START_ON_EDGE
         cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict,
-                                constant_load=load, **start_kw)
+                                constant_load=load, start_offset_counts=offset,
+                                start_speed_max=start_speed)
         ids = identify(cons, polys, clamps=[tuple(b[:4]) for b in boxes])
         if separate:  # (beta, alpha, f_c) on each polygon's box, |d| <= D (LPs per plant)
             # the simulator's friction is f_c sgn(theta') exactly (stiction, no smoothing)
             ids = [refine_friction(r, counts[:, i], hist.u_applied[:, i], ts, counts_rev,
                                    pb.disturbance_max, boxes[i][4:6], constant_load=load,
-                                   **start_kw)
+                                   start_offset_counts=offset,
+                                   start_speed_max=float(start_speed[i]))
                    for i, r in enumerate(ids)]
         consistent[k] = [r.consistent for r in ids]
         polys = [r.polygon if r.consistent else polys[i] for i, r in enumerate(ids)]
