@@ -18,7 +18,7 @@ from tests.conftest import ROOT
 #: Bottom to top. A part imports only parts of its layer or of the layers below.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "__init__"),  # __init__ imports errors; its API table (PEP 562) is by name
-    ("spec", "units", "jsonout", "files"),
+    ("spec", "units", "jsonout", "files", "cost"),
     ("result", "trajectory", "toml_write"),
     ("axis",),
     ("envelope", "problem_io"),

@@ -66,6 +66,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ballscrew_opt.control.sliding import SlidingModeController
+from ballscrew_opt.cost import MAX_SAMPLES, check_samples, check_work
+from ballscrew_opt.cost import g as _g
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.metrics import MetricsAccumulator, RunMetrics, compute_metrics
 from ballscrew_opt.simulation.plant import (
@@ -93,10 +95,7 @@ _TICK_LOCK = threading.Lock()
 SCALAR_MAX_PLANTS = 4
 
 # --- limits of a request (documented in docs/simulation.md) ---------------------------
-#: A request whose estimated compute time exceeds this is refused (unless limit=False).
-MAX_ESTIMATED_SECONDS = 600.0
-#: A request whose estimated memory exceeds this is refused (unless limit=False).
-MAX_ESTIMATED_BYTES = 2 * 2**30
+# The caps (compute, memory, samples) are the cost model's, ballscrew_opt/cost.py.
 #: RK4 is stable on theta'' = -lambda theta' for h lambda < 2.785; a step with
 #: h lambda above this fraction of it for the stiffest plant is refused.
 RK4_STABILITY_LIMIT = 2.5
@@ -115,9 +114,6 @@ COST_PER_CHUNK_SUBSTEP_S = 6.0e-5
 COST_PER_PLANT_SUBSTEP_S = 3.0e-8
 COST_SCALAR_SAMPLE_S = 4.0e-6
 COST_SCALAR_SUBSTEP_S = 6.0e-6
-#: Samples of one run at most, whatever --no-limit says (the sample grid and the
-#: reference tables are held in memory: 24 bytes a sample).
-MAX_SAMPLES = 1e9
 #: Bytes per plant held whatever the chunk (plant parameters, metrics, order).
 BYTES_PER_PLANT = 256
 #: Bytes per plant and sample of a kept history (theta, theta', u twice, s).
@@ -249,10 +245,6 @@ class Estimate:
     n_samples: int
 
 
-def _g(value: float) -> str:
-    return f"{value:.4g}"
-
-
 def estimate(
     n_plants: int, n_samples: int, substeps: int, history_plants: int = 0,
     chunk_plants: int = CHUNK_PLANTS,
@@ -315,54 +307,54 @@ def stiffest_rate_per_s(plants: PlantSet) -> float:
     return float(np.max(np.abs(plants.alpha) / plants.beta))
 
 
-#: Parameter names of the library's messages; the CLI passes its flags instead.
+#: Parameter names of the library's messages; the CLI passes its flags instead. A name
+#: None leaves that input out of the message (report has no --substeps, no --no-limit).
 LIMIT_NAMES = {"n": "n_plants", "horizon": "horizon_s", "substeps": "substeps",
                "sample_time": "controller.sample_time_s", "no_limit": "limit=False"}
 
 
+def _named(value: str, name: str | None) -> str:
+    return f"{value} ({name})" if name else value
+
+
 def check_request(
     n_plants: int, horizon_s: float, sample_time_s: float, substeps: int | None,
-    history_plants: int = 0, names: dict | None = None,
+    history_plants: int = 0, names: dict | None = None, runs: tuple[int, str] | None = None,
 ) -> Estimate:
     """Refuse (SpecError) a request whose estimated time or memory is beyond the caps.
 
     Can run before the plants exist (a million Monte Carlo plants are not drawn
-    to be refused). Caps: MAX_ESTIMATED_SECONDS and MAX_ESTIMATED_BYTES of
+    to be refused). Caps: those of the cost model (:mod:`ballscrew_opt.cost`):
+    at most MAX_SAMPLES samples, MAX_ESTIMATED_SECONDS and MAX_ESTIMATED_BYTES of
     :func:`estimate`.
 
     Parameters
     ----------
     names : dict, optional
         How the message calls the inputs (keys of LIMIT_NAMES); the CLI gives flags.
+    runs : (int, str), optional
+        The same run made this many times one after the other, and what they are
+        (``(4, "2 plans x 2 settings")``): the compute is that many times one run's,
+        the memory one run's.
     """
     names = {**LIMIT_NAMES, **(names or {})}
-    samples = horizon_s / sample_time_s
-    if not (math.isfinite(samples) and samples <= MAX_SAMPLES):
-        raise SpecError(
-            f"{_g(horizon_s)} s ({names['horizon']}) / {_g(sample_time_s)} s "
-            f"({names['sample_time']}) is {_g(samples)} samples, above the cap of "
-            f"{MAX_SAMPLES:.0e}; ask for less"
-        )
+    check_samples(horizon_s, sample_time_s, MAX_SAMPLES, duration_name=names["horizon"],
+                  sample_time_name=names["sample_time"], advice="ask for less")
     # substeps None (chosen from the plants when the run starts): estimated at the
     # default here; the run checks again with the plants' own choice
     substeps = DEFAULT_SUBSTEPS if substeps is None else substeps
     n_samples = SimulationOptions(horizon_s, substeps=substeps).n_samples(sample_time_s)
     est = estimate(n_plants, n_samples, substeps, history_plants)
-    request = (
-        f"{n_plants} plants ({names['n']}) x {_g(horizon_s)} s ({names['horizon']}) / "
-        f"{_g(sample_time_s)} s ({names['sample_time']}) = {n_samples} samples x "
-        f"{substeps} substeps ({names['substeps']})"
-    )
-    if est.seconds > MAX_ESTIMATED_SECONDS:
-        raise SpecError(
-            f"{request}: estimated {_g(est.seconds)} s of compute, above the cap of "
-            f"{MAX_ESTIMATED_SECONDS:g} s; ask for less, or pass {names['no_limit']}"
-        )
-    if est.bytes > MAX_ESTIMATED_BYTES:
-        raise SpecError(
-            f"{request}: estimated {_g(est.bytes / 2**20)} MiB of memory, above the cap of "
-            f"{MAX_ESTIMATED_BYTES / 2**20:g} MiB; ask for less, or pass {names['no_limit']}"
-        )
+    plants = _named(f"{n_plants} plants", names["n"])
+    horizon = _named(f"{_g(horizon_s)} s", names["horizon"])
+    steps = _named(f"{substeps} substeps", names["substeps"])
+    request = (f"{plants} x {horizon} / {_g(sample_time_s)} s ({names['sample_time']}) = "
+               f"{n_samples} samples x {steps}")
+    count = 1
+    if runs is not None:
+        count = runs[0]
+        request += f", {count} runs ({runs[1]})"
+    check_work(est.seconds * count, est.bytes, request, names["no_limit"])
     return est
 
 
