@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import math
 from pathlib import Path
@@ -43,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from ballscrew_opt.axis import feedforward_load
+from ballscrew_opt.cost import CHECK_BLOCK_SAMPLES, MAX_CHECK_SAMPLES, check_samples, sample_count
 from ballscrew_opt.envelope import Envelope, nominal_input
 from ballscrew_opt.errors import SolverError, SpecError
 from ballscrew_opt.problem_io import problem_digest, read_text_file
@@ -76,6 +78,16 @@ BOUNDARY_RTOL = 1e-6
 #: Largest plan file read, bytes (64 MiB: a table of the 8 columns at 1 kHz for about
 #: six minutes; read_plan's memory stays a few times this).
 MAX_PLAN_FILE_BYTES = 64 << 20
+#: Longest text of one row of a plan table, bytes: 8 numbers of at most 24 characters
+#: (``repr`` of a double, ``-2.2250738585072014e-308``), each, in the JSON variant, on a
+#: line of its own indented by 6 spaces and ended by a comma (the CSV row is shorter).
+MAX_ROW_BYTES = 8 * (6 + 24 + 2)
+#: Rows of a plan table at most, about (261,887: 4.4 minutes at 1 kHz): a plan of
+#: t_f <= MAX_PLAN_ROWS T_s has at most MAX_PLAN_ROWS + 1 rows, which at the longest
+#: rows and with 64 KiB for the header and the JSON's description of the plan fit in
+#: a plan file of MAX_PLAN_FILE_BYTES, so every table bsopt writes reads back. A
+#: longer plan is refused before it is sampled (:func:`plan_table`).
+MAX_PLAN_ROWS = (MAX_PLAN_FILE_BYTES - (64 << 10)) // MAX_ROW_BYTES - 1
 #: Columns must agree: at every row, the position must equal the first row's
 #: plus the integral of the velocity (corrected trapezoid, exact for cubic
 #: velocities) within CONSISTENCY_RTOL of |r|, and the velocity the first
@@ -112,7 +124,8 @@ def sample_times(duration_s: float, sample_time_s: float) -> np.ndarray:
 
 
 def plan_table(problem: Problem, trajectory: Trajectory,
-               sample_time_s: float | None = None) -> dict[str, np.ndarray]:
+               sample_time_s: float | None = None,
+               option: str | None = None) -> dict[str, np.ndarray]:
     """The plan as columns, sampled at the controller's sample time.
 
     Parameters
@@ -123,6 +136,9 @@ def plan_table(problem: Problem, trajectory: Trajectory,
         A rest-to-rest plan from 0 to r.
     sample_time_s : float, optional
         Row spacing, s (default: ``problem.controller.sample_time_s``).
+    option : str, optional
+        The flag or parameter that asked for the table, for the message of a plan
+        too long to tabulate (``--export``).
 
     Returns
     -------
@@ -133,10 +149,24 @@ def plan_table(problem: Problem, trajectory: Trajectory,
 
     Raises
     ------
+    SpecError
+        The table would have more than :data:`MAX_PLAN_ROWS` rows (checked before
+        anything is sampled).
     SolverError
         The plan does not start at rest at 0 or end at rest at r.
     """
     ts = problem.controller.sample_time_s if sample_time_s is None else sample_time_s
+    try:
+        check_samples(
+            trajectory.duration_s, ts, MAX_PLAN_ROWS, duration_name="the plan's t_f",
+            sample_time_name=("controller.sample_time_s" if sample_time_s is None
+                              else "sample_time_s"),
+            what="rows",
+            advice=f"a plan file holds no more ({MAX_PLAN_FILE_BYTES >> 20} MiB, what `bsopt "
+                   "simulate --trajectory FILE` reads back): the move is too slow to tabulate "
+                   "at this sample time")
+    except SpecError as exc:
+        raise SpecError(f"{option}: {exc}" if option else str(exc)) from None
     r = problem.move.distance_rad
     t = sample_times(trajectory.duration_s, ts)
     s = trajectory.sample(t)
@@ -324,7 +354,7 @@ def export_plan(problem: Problem, path: str | Path, trajectory: Trajectory,
     if file.exists() and not force and not file.is_dir():
         raise SpecError(f"{option} {str(file)!r} exists; pass --force to replace it")
     method = _method_of(trajectory)
-    columns = plan_table(problem, trajectory)
+    columns = plan_table(problem, trajectory, option=option)
     if suffix == ".csv":
         text = _csv_text(columns)
     else:
@@ -581,7 +611,22 @@ def envelope_check(problem: Problem, trajectory: Trajectory,
 
     The plan is evaluated at the controller's samples k T_s in [0, t_f], at t_f
     and, for a table, at its rows: the values the simulated controller (and a
-    drive reading the table) actually uses.
+    drive reading the table) actually uses. The samples are evaluated in blocks
+    of :data:`~ballscrew_opt.cost.CHECK_BLOCK_SAMPLES` (memory stays a few MB),
+    up to :data:`~ballscrew_opt.cost.MAX_CHECK_SAMPLES` of them.
+
+    A longer plan (a very low velocity limit, a huge distance, a plan margin that
+    leaves little input) is checked phase by phase when it is an exact bang-bang
+    plan (straight edges or a torque-speed curve), the paper's triangular profile
+    or a piecewise-constant-acceleration plan: on each phase (a, v) moves along a
+    straight segment (a = a0 - k v, a = a0 + slope (v - v0), v = v_max, or a
+    constant a), with v of one sign, and the violation is a convex function of
+    (a, v) on each half-plane of fixed sign of v (tau_h is a maximum of linear
+    terms, tau_l a minimum; the torque-speed curve is concave), so its largest
+    value on a phase is at one of the phase's two ends. Evaluated at the ends of
+    every phase (the phase's own law, from inside it), it bounds the value at
+    every sample from above; ``evaluated`` says ``"phase ends"`` then. Any other
+    plan that long is refused.
 
     Parameters
     ----------
@@ -595,21 +640,124 @@ def envelope_check(problem: Problem, trajectory: Trajectory,
     -------
     dict
         ``max_violation`` (input units; <= 0 inside), ``worst_time_s``,
-        ``inside`` (max_violation <= :data:`ENVELOPE_TOL`), ``u_low``, ``u_high``.
+        ``inside`` (max_violation <= :data:`ENVELOPE_TOL`), ``u_low``, ``u_high``,
+        ``evaluated`` (``"samples"`` or ``"phase ends"``).
+
+    Raises
+    ------
+    SpecError
+        The plan has more than MAX_CHECK_SAMPLES samples and no phases to check.
     """
     envelope = Envelope.from_problem(problem, feedback_margin)
-    t = sample_times(trajectory.duration_s, problem.controller.sample_time_s)
-    if isinstance(trajectory, SampledTrajectory):
-        t = np.union1d(t, trajectory.t_s)
-    s = trajectory.sample(t)
-    # dry friction at v = 0 is judged from inside the move (issue 10)
-    violation = envelope.violation(s.acceleration_rad_s2, s.velocity_rad_s,
-                                   1.0 if trajectory.distance_rad > 0 else -1.0)
-    worst = int(np.argmax(violation))
+    direction = 1.0 if trajectory.distance_rad > 0 else -1.0
+    ts = problem.controller.sample_time_s
+    tf = trajectory.duration_s
+    if sample_count(tf, ts) <= MAX_CHECK_SAMPLES:
+        blocks = _sample_blocks(tf, ts)
+        if isinstance(trajectory, SampledTrajectory):
+            rows = trajectory.t_s
+            blocks = itertools.chain(blocks, (rows[k:k + CHECK_BLOCK_SAMPLES]
+                                              for k in range(0, rows.size, CHECK_BLOCK_SAMPLES)))
+        worst, at = _worst_sample(envelope, trajectory, blocks, direction)
+        evaluated = "samples"
+    else:
+        ends = _phase_ends(trajectory)
+        if ends is None:
+            source = getattr(trajectory, "source", None)
+            check_samples(
+                tf, ts, MAX_CHECK_SAMPLES, duration_name="the plan's t_f",
+                sample_time_name="controller.sample_time_s", what="samples to check",
+                advice=("only an exact, triangular or piecewise-constant-acceleration plan "
+                        "this long is checked, phase by phase"
+                        + (f" (plan file {source!r})" if source else "")))
+        t, a, v = ends
+        violation = envelope.violation(a, v, direction)
+        i = int(np.argmax(violation))
+        worst, at = float(violation[i]), float(t[i])
+        evaluated = "phase ends"
     return {
-        "max_violation": float(violation[worst]),
-        "worst_time_s": float(t[worst]),
-        "inside": bool(violation[worst] <= ENVELOPE_TOL),
+        "max_violation": worst,
+        "worst_time_s": at,
+        "inside": bool(worst <= ENVELOPE_TOL),
         "u_low": envelope.u_low,
         "u_high": envelope.u_high,
+        "evaluated": evaluated,
     }
+
+
+def _sample_blocks(duration_s: float, sample_time_s: float):
+    """The times of :func:`sample_times`, the same floats, in blocks (t_f last, alone)."""
+    n = int(math.floor(duration_s / sample_time_s * (1.0 - _LAST_ROW_RTOL))) + 1
+    end = duration_s * (1.0 - _LAST_ROW_RTOL)
+    for k0 in range(0, n, CHECK_BLOCK_SAMPLES):
+        grid = np.arange(k0, min(n, k0 + CHECK_BLOCK_SAMPLES)) * sample_time_s
+        yield grid[grid < end]
+    yield np.array([duration_s])
+
+
+def _worst_sample(envelope: Envelope, trajectory: Trajectory, blocks,
+                  direction: float) -> tuple[float, float]:
+    """Largest violation over the times of ``blocks`` and its time (the earliest of
+    equal ones; NaN counts as the largest, as ``np.argmax`` has it)."""
+    worst, at = -math.inf, math.nan
+    for t in blocks:
+        if t.size == 0:
+            continue
+        s = trajectory.sample(t)
+        # dry friction at v = 0 is judged from inside the move (issue 10)
+        violation = envelope.violation(s.acceleration_rad_s2, s.velocity_rad_s, direction)
+        i = int(np.argmax(violation))
+        value, time = float(violation[i]), float(t[i])
+        if math.isnan(worst):
+            if math.isnan(value) and time < at:
+                at = time
+        elif math.isnan(value) or value > worst or (value == worst and time < at):
+            worst, at = value, time
+    return worst, at
+
+
+def _phase_ends(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(t, a, v) at both ends of every phase, a by the phase's own law; None when the
+    plan's phases are not straight segments in (a, v) (:func:`envelope_check`).
+
+    Where v changes sign inside a phase (a piecewise-constant-acceleration plan that
+    overshoots), the crossing is added (the friction term jumps there): the ends of
+    the two halves, taken as limits from inside, are the crossing evaluated with
+    the sign of v on either side, here v = +-tiny.
+    """
+    if not isinstance(trajectory, (TriangularProfile, PiecewiseConstantAcceleration)):
+        from ballscrew_opt.planning.exact import PiecewiseBangBangTrajectory
+
+        if not isinstance(trajectory, PiecewiseBangBangTrajectory):
+            return None
+    phases = describe_plan(trajectory)["phases"]
+    starts = np.array([p["start_s"] for p in phases], dtype=float)
+    ends = np.array([p["end_s"] for p in phases], dtype=float)
+    v_start = trajectory.sample(starts).velocity_rad_s
+    v_end = trajectory.sample(ends).velocity_rad_s
+    t_out, a_out, v_out = [], [], []
+    tiny = np.finfo(float).tiny
+    for p, t0, t1, v0, v1 in zip(phases, starts, ends, v_start, v_end, strict=True):
+        points = [(t0, v0), (t1, v1)]
+        if v0 * v1 < 0:  # the crossing, from either side (linear v: constant a)
+            tc = t0 + (t1 - t0) * v0 / (v0 - v1)
+            points += [(tc, tiny), (tc, -tiny)]
+        for t, v in points:
+            t_out.append(t)
+            v_out.append(v)
+            a_out.append(_phase_acceleration(p, v))
+    return np.array(t_out), np.array(a_out), np.array(v_out)
+
+
+def _phase_acceleration(phase: dict[str, Any], v: float) -> float:
+    """The acceleration of a phase of :func:`describe_plan` at velocity v, rad/s^2."""
+    if "acceleration_rad_s2" in phase:
+        return float(phase["acceleration_rad_s2"])
+    law = phase["law"]
+    if law == "v = v_max":
+        return 0.0
+    if law == PIECE_LAW:
+        return phase["a0_rad_s2"] + phase["slope_per_s"] * (v - phase["v0_rad_s"])
+    if law == "a = a0 - k v":
+        return phase["a0_rad_s2"] - phase["k_per_s"] * v
+    raise ValueError(f"unknown law of a phase: {law!r}")

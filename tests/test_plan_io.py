@@ -303,6 +303,81 @@ def test_envelope_check_inside_and_outside(paper_problem):
     assert check["max_violation"] == pytest.approx(expected, rel=1e-9)
 
 
+# --- bounded work: long plans (issue 19 item 1) -------------------------------------------
+def _both_checks(problem, plan, monkeypatch):
+    """envelope_check one sample at a time, and phase by phase (as for a plan too long)."""
+    import ballscrew_opt.plan_io as plan_io
+
+    sampled = envelope_check(problem, plan)
+    monkeypatch.setattr(plan_io, "MAX_CHECK_SAMPLES", 0)
+    phases = envelope_check(problem, plan)
+    assert (sampled["evaluated"], phases["evaluated"]) == ("samples", "phase ends")
+    return sampled, phases
+
+
+def test_the_phase_ends_bound_the_squeezed_profile_exactly(paper_problem, monkeypatch):
+    # the triangular profile at 90 % of t_min: a = 4r/tf^2 held to the switch at tf/2, where
+    # tau_h = beta_max a + alpha_max a tf/2 + D is largest (continuous time: the bound);
+    # the samples stop up to T_s before it, alpha_max a T_s = 0.012 V lower at most
+    r, p = paper_problem.move.distance_rad, paper_problem.plant
+    tf = 0.9 * 0.6787075253599076
+    a = 4 * r / tf**2
+    sampled, phases = _both_checks(paper_problem, TriangularProfile(r, tf), monkeypatch)
+    expected = (p.beta_max * a + p.alpha_max * a * tf / 2 + p.disturbance_max
+                - paper_problem.input.u_max)
+    assert phases["max_violation"] == pytest.approx(expected, rel=1e-12)
+    assert phases["worst_time_s"] == pytest.approx(tf / 2, rel=1e-12)
+    slack = p.alpha_max * a * paper_problem.controller.sample_time_s
+    assert 0 <= phases["max_violation"] - sampled["max_violation"] <= slack
+
+
+@pytest.mark.parametrize("name", ["choi_son_experiment.toml", "table_20kg_curve.toml",
+                                  "choi_son_dry_friction.toml", "vertical_z_axis.toml"])
+def test_the_phase_ends_bound_every_sample_of_the_exact_plan(name, monkeypatch):
+    # straight edges, a torque-speed curve, dry friction, a constant load: the exact plan
+    # rides the envelope's edge, so both checks are 0 up to round-off (1e-15 V here)
+    problem = load_problem(ROOT / "problems" / name)
+    sampled, phases = _both_checks(problem, plan_trajectory(problem, "time-optimal"),
+                                   monkeypatch)
+    assert phases["max_violation"] >= sampled["max_violation"] - 1e-12
+    assert abs(phases["max_violation"]) <= ENVELOPE_TOL and phases["inside"]
+
+
+def test_the_phase_ends_bound_a_plan_whose_velocity_changes_sign(monkeypatch):
+    # constant accelerations +A, -A (through v = 0 at 0.4 s: the dry friction flips), +A;
+    # each phase is a straight segment in (a, v), so the bound is at most alpha_max A T_s
+    # above the samples' largest violation and never below it
+    from ballscrew_opt.trajectory import PiecewiseConstantAcceleration
+
+    problem = load_problem(ROOT / "problems" / "choi_son_dry_friction.toml")
+    A = 100.0
+    plan = PiecewiseConstantAcceleration([0.0, 0.2, 0.6, 0.8], [A, -A, A], 4.0)
+    sampled, phases = _both_checks(problem, plan, monkeypatch)
+    slack = problem.plant.alpha_max * A * problem.controller.sample_time_s
+    assert 0 <= phases["max_violation"] - sampled["max_violation"] <= slack + 1e-12
+
+
+def test_a_plan_too_long_to_check_is_one_line(paper_problem):
+    # a jerk plan has no straight phases: beyond MAX_CHECK_SAMPLES it is refused
+    plan = PiecewiseConstantJerk([0.0, 2e4, 6e4, 8e4], [1e-9, -1e-9, 1e-9], 1.0)
+    with pytest.raises(SpecError, match=r"samples to check, above the cap of 1e\+07"):
+        envelope_check(paper_problem, plan)
+
+
+def test_plan_table_refuses_more_rows_than_a_plan_file_reads_back(paper_problem, exported):
+    from ballscrew_opt.plan_io import MAX_PLAN_FILE_BYTES, MAX_PLAN_ROWS, MAX_ROW_BYTES
+
+    r, ts = paper_problem.move.distance_rad, paper_problem.controller.sample_time_s
+    with pytest.raises(SpecError, match=r"--export: .* rows, above the cap of 261887"):
+        plan_table(paper_problem, TriangularProfile(r, (MAX_PLAN_ROWS + 1) * ts),
+                   option="--export")
+    # the row model covers the written files (rows of 8 numbers: ~150 B in JSON)
+    rows = plan_table(paper_problem, solve_exact(paper_problem).trajectory)["t_s"].size
+    for path in exported:
+        assert path.stat().st_size <= (64 << 10) + rows * MAX_ROW_BYTES
+    assert (MAX_PLAN_ROWS + 1) * MAX_ROW_BYTES + (64 << 10) <= MAX_PLAN_FILE_BYTES
+
+
 # --- bad tables: one rule each ---------------------------------------------------------
 REQUIRED = tuple(HEADER.split(",")[:4])
 
