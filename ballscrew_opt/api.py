@@ -255,6 +255,7 @@ def adapt(
     band: str | float | None = None,
     substeps: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    limit_names: dict | None = None,
 ) -> AdaptReport:
     """K moves back and forth, each planned on the box the earlier logs identified
     (``bsopt adapt``).
@@ -289,6 +290,9 @@ def adapt(
         RK4 steps per sample; default chosen from the plants and the prior box.
     progress : callable(done, total), optional
         Called after each move.
+    limit_names : dict, optional
+        How a request beyond the simulator's caps is named (the CLI gives its flags;
+        :func:`ballscrew_opt.studies.adapt.adapt`).
 
     Returns
     -------
@@ -322,13 +326,25 @@ def adapt(
             chosen, source = adapt_setting(problem, setting), setting
         else:
             chosen, source = setting, setting_source or "given"
+        # the plants are not drawn for a request beyond the caps (the shortest default
+        # horizon here; studies.adapt checks the request again with its own)
+        from ballscrew_opt.simulation.batch import check_request
+
+        names = {"n": "n", "horizon": "horizon_s", "substeps": "substeps", "moves": "moves",
+                 "no_limit": None, **(limit_names or {})}
+        n_plants = {"nominal": 1, "vertices": 24}.get(plants, n)
+        check_request(n_plants, 1.5 if horizon_s is None else horizon_s,
+                      problem.controller.sample_time_s, substeps, n_plants,
+                      {**names, "horizon": names["horizon"] if horizon_s is not None
+                       else f"the default {names['horizon']}, at least 1.5 s"},
+                      runs=(moves, names["moves"]))
         batch = (plant_set(problem, plants, n=n, seed=seed, disturbance=disturbance,
                            beta=beta, alpha=alpha) if plants == "nominal"
                  else plant_set(problem, plants, n, seed))
         result = _adapt(problem, batch, moves, chosen, horizon_s=horizon_s, quantise=quantise,
                         band=band, substeps=substeps,
                         progress=progress, setting_source=source,
-                        separate_friction=friction == "separate")
+                        separate_friction=friction == "separate", limit_names=limit_names)
         return adapt_report(problem, result)
 
 

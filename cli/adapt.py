@@ -160,7 +160,9 @@ def adapt(
         problem, moves=moves, plants=plants, n=n, seed=seed, beta=beta, alpha=alpha,
         disturbance=disturbance, setting=chosen, setting_source=setting, quantise=quantise,
         friction=friction, horizon_s=horizon, band=band, substeps=substeps,
-        progress=progress), total=moves)
+        progress=progress, limit_names={
+            "n": "--n" if plants == "monte-carlo" else "--plants", "horizon": "--horizon",
+            "substeps": "--substeps", "moves": "--moves"}), total=moves)
     result = report.result
     if report.inconsistent_logs:
         pl = problem.plant

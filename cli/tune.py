@@ -163,7 +163,7 @@ def tune(
 
     result = with_progress("tuning", lambda progress: run_tune(
         problem, horizon_s=horizon, tolerance_rad=settle.rad, substeps=substeps,
-        progress=progress))
+        progress=progress, limit_names={"horizon": "--horizon", "substeps": "--substeps"}))
 
     written = None
     if write is not None and result.feasible:

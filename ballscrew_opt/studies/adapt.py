@@ -38,7 +38,7 @@ from ballscrew_opt.identification.bounds import (
     refine_friction,
 )
 from ballscrew_opt.identification.log import identification_bound
-from ballscrew_opt.simulation.batch import SimulationOptions, simulate
+from ballscrew_opt.simulation.batch import SimulationOptions, check_request, simulate
 from ballscrew_opt.simulation.plant import PlantSet
 from ballscrew_opt.spec import Move, Problem
 from ballscrew_opt.studies.simulate import Setting
@@ -621,6 +621,7 @@ def adapt(
     certify: bool = True,
     reaching_floor: bool = True,
     separate_friction: bool = True,
+    limit_names: dict | None = None,
 ) -> AdaptResult:
     """Simulate ``moves`` moves back and forth, re-planning on the identified box.
 
@@ -671,6 +672,12 @@ def adapt(
         the friction in d (|d| <= D + coulomb_max) for the identifier and the law,
         the planner keeping the problem's friction interval. No effect without
         friction.
+    limit_names : dict, optional
+        How the message of a request beyond the simulator's caps names the inputs
+        (keys ``n``, ``horizon``, ``substeps``, ``moves`` as
+        :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES`; the CLI gives its flags):
+        the K moves of the n plants with their histories are checked before any
+        grid is built (the certification's vertex runs are checked as they start).
 
     Returns
     -------
@@ -694,6 +701,7 @@ def adapt(
     later = setting if later_setting is None else later_setting
     margin = setting.plan_margin
     fixed = robust_t_f_s(problem, prior, margin)
+    defaulted_horizon = horizon_s is None
     if horizon_s is None:
         horizon_s = default_horizon_s(robust_t_f_s(problem, prior, 0.0))
     ts = problem.controller.sample_time_s
@@ -708,6 +716,11 @@ def adapt(
         dac_bits=problem.rig.dac_bits if quantise else None,
     )
     n = plants.size
+    names = {"n": "n", "horizon": "horizon_s", "substeps": "substeps", "moves": "moves",
+             "no_limit": None, **(limit_names or {})}
+    if defaulted_horizon:
+        names["horizon"] = f"the default {names['horizon']}, max(1.5 s, 3 t_f)"
+    check_request(n, horizon_s, ts, substeps, n, names, runs=(int(moves), names["moves"]))
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
     q = 2.0 * math.pi / counts_rev
     d_id = identification_bound(problem)  # D (+ dry friction, as d): the polygon cut

@@ -101,6 +101,30 @@ def settings_controller(
     )
 
 
+def check_batch_request(n_plants: int, horizon_s: float, sample_time_s: float, substeps: int,
+                        names: dict | None = None) -> None:
+    """Refuse (SpecError) a search whose largest batch is beyond the simulator's caps.
+
+    The largest batch of :func:`evaluate_settings` runs ``MAX_PLANTS_PER_BATCH //
+    n`` settings (at least 1) of the n plants and keeps every history
+    (:func:`ballscrew_opt.simulation.batch.check_request`, the cost model of
+    :mod:`ballscrew_opt.cost`); checked before any sample grid or forcing table.
+
+    Parameters
+    ----------
+    names : dict, optional
+        As :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES`; ``n`` and ``no_limit``
+        are set here (the batch is the tuner's, and it has no --no-limit).
+    """
+    from ballscrew_opt.simulation.batch import check_request
+
+    per_batch = max(1, MAX_PLANTS_PER_BATCH // n_plants)
+    batch = per_batch * n_plants
+    names = {**(names or {}), "n": f"{per_batch} settings x {n_plants} plants a batch",
+             "no_limit": None}
+    check_request(batch, horizon_s, sample_time_s, substeps, batch, names)
+
+
 def sample_grid(sample_time_s: float, horizon_s: float) -> np.ndarray:
     """The sample instants :func:`simulate_batch` uses, shape (N+1,), s."""
     n_samples = int(math.ceil(horizon_s / sample_time_s - 1e-9))
@@ -520,6 +544,7 @@ def tune(
     refine_steps: Sequence[float] = REFINE_STEPS,
     keep: int = KEEP,
     verify: int = VERIFY,
+    limit_names: dict | None = None,
 ) -> TuneResult:
     """Search c, eta, phi and the plan margin for the smallest worst-case settling.
 
@@ -555,6 +580,12 @@ def tune(
         Settings whose neighbourhood each refinement round searches (>= 1).
     verify : int
         Best search settings simulated again (>= 1).
+    limit_names : dict, optional
+        How the message of a request beyond the simulator's caps names the horizon
+        and the substeps (keys ``horizon``, ``substeps``, ``sample_time`` of
+        :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES`; the CLI gives its flags).
+        The largest batch is checked (:func:`check_batch_request`) before any grid
+        is built.
 
     Returns
     -------
@@ -586,9 +617,12 @@ def tune(
     t_f0, v_peak0 = scale_plan.duration_s, scale_plan.peak_velocity_rad_s
     u_range = problem.input.u_max - problem.input.u_min
     ts = problem.controller.sample_time_s
+    names = {"horizon": "horizon_s", "substeps": "substeps", **(limit_names or {})}
     if horizon_s is None:
         horizon_s = default_horizon_s(t_f0)
+        names["horizon"] = f"the default {names['horizon']}, max(1.5 s, 3 t_f)"
     options = SimulationOptions(horizon_s, substeps=substeps).resolve(plants, ts)
+    check_batch_request(plants.size, horizon_s, ts, options.substeps, names)
     lattice = _Lattice(
         bases=(COARSE_PLAN_MARGIN[0] * u_range, COARSE_REACHING_MARGIN[0] * u_range,
                COARSE_BOUNDARY_LAYER[0] * v_peak0, COARSE_SLOPE[0] / t_f0),

@@ -16,6 +16,7 @@ import numpy as np
 from ballscrew_opt.report.document import Block, Figure, Heading, Paragraph, Table
 from ballscrew_opt.report.section import Run, Section
 from ballscrew_opt.report.settings import (
+    COMPARISON_HORIZON_S,
     SETTING_NAMES,
     closed_loop_settings,
     horizons,
@@ -145,8 +146,29 @@ def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict
     return rows, batches
 
 
+def _limit_names(horizon: str) -> dict:
+    """How the cost model's messages name the report's inputs: it has --monte-carlo
+    (and --n), but no --horizon, --substeps or --no-limit."""
+    return {"n": "--monte-carlo", "horizon": horizon, "substeps": None, "no_limit": None}
+
+
+def _check_monte_carlo(run: Run, horizon_s: float, horizon: str) -> None:
+    """Refuse a Monte Carlo set beyond the simulator's caps before its plants are drawn:
+    the set runs once per plan and setting (:func:`collect`), and their compute adds up."""
+    from ballscrew_opt.simulation.batch import check_request
+
+    plans, settings = len(study.TRAJECTORIES), len(run.setting_keys)
+    check_request(run.options.monte_carlo, horizon_s, run.problem.controller.sample_time_s,
+                  None, 0, _limit_names(horizon),
+                  runs=(plans * settings, f"{plans} plans x {settings} settings"))
+
+
 def prepare(run: Run) -> None:
     run.setting_keys = setting_keys(run.problem, run.paper_problem, run.options.tune)
+    # before any work, over the shortest horizon the report simulates; collect checks
+    # again over its own
+    _check_monte_carlo(run, COMPARISON_HORIZON_S,
+                       f"the report's horizon, at least {COMPARISON_HORIZON_S:g} s")
 
 
 def steps(run: Run) -> list[str]:
@@ -167,8 +189,10 @@ def _tune(run: Run) -> dict:
         if run.progress is not None:
             run.progress(f"{TUNING_STEP}: {done} of ~{total} settings", at, len(run.names))
 
+    horizon = "the report's horizon" + ("" if run.paper_problem else ", max(1.5 s, 3 t_f)")
     return dict(tune(run.problem, plants=run.vertex_set, progress=tune_progress,
-                     horizon_s=run.horizon_s, tolerance_rad=run.tolerance_rad).to_dict())
+                     horizon_s=run.horizon_s, tolerance_rad=run.tolerance_rad,
+                     limit_names=_limit_names(horizon)).to_dict())
 
 
 def collect(run: Run) -> None:
@@ -177,6 +201,8 @@ def collect(run: Run) -> None:
               else study.plan_trajectory(problem, "time-optimal", 0.0).duration_s)
     run.horizon_s, figure_horizon_s = horizons(
         run.paper_problem, plan_s, run.solved.results["closed_form"].t_min_s)
+    horizon = "the report's horizon" + ("" if run.paper_problem else ", max(1.5 s, 3 t_f)")
+    _check_monte_carlo(run, run.horizon_s, horizon)
     run.vertex_set = vertex_plants(problem, seed=options.seed)
     tuned = _tune(run) if "tuned" in run.setting_keys else None
     run.settings = closed_loop_settings(problem, run.setting_keys, tuned)
