@@ -610,3 +610,126 @@ def test_a_curve_of_the_most_points_solves_with_every_method(tmp_path):
     data = check_contract(_invoke(args), args)
     assert data is not None
     check_solve_answer(data)
+
+
+# --- bounded work for every input (issue 19 items 1 and 6) ----------------------------------
+# Each case once sampled a plan (or built a grid) of t_f / T_s samples before any check:
+# `ValueError: Maximum allowed size exceeded`, or gigabytes before an out-of-memory line.
+#: Plans of 6.9e24 samples (1e-20 rad/s), 6.9e7 (1e-3 rad/s: 3.9 GB once) and 4.4e9 (1e9 rad).
+LONG_MOVES = {
+    "velocity limit 1e-20": [(("limits", "velocity_max_rad_s"), 1e-20)],
+    "velocity limit 1e-3": [(("limits", "velocity_max_rad_s"), 1e-3)],
+    "distance 1e9": [(("move", "distance_rad"), 1e9)],
+}
+
+
+def _one_line_refusal(args, *needles) -> str:
+    result = _invoke(args)
+    check_contract(result, args)
+    assert result.exit_code == 2, (args, result.stdout[-300:], result.stderr)
+    for needle in needles:
+        assert needle in result.stderr, (needle, result.stderr)
+    return result.stderr
+
+
+@pytest.mark.parametrize("trajectory", ["paper", "time-optimal"])
+@pytest.mark.parametrize("name", list(LONG_MOVES))
+def test_a_very_long_plan_is_simulated_and_checked_phase_by_phase(tmp_path, name, trajectory):
+    path = _write_problem(tmp_path, LONG_MOVES[name])
+    args = ["simulate", path, "--trajectory", trajectory, "--json"]
+    data = check_contract(_invoke(args), args)
+    assert data is not None
+    # the plan's own length, not a sampled one; 1.5 s of it never reaches r
+    assert data["planned_arrival_s"] > 1e4
+    assert data["summary"]["settling_time_s"]["never"] == 1
+    envelope = data["plan_envelope"]
+    # the planners' plans are inside the envelope; the bound at the phase ends says so
+    # within round-off of u_max (5 V) at t ~ 1e7 s, far inside ENVELOPE_TOL = 1e-6
+    assert envelope["evaluated"] == "phase ends" and envelope["inside"], envelope
+
+
+def test_a_large_plan_margin_is_simulated(tmp_path):
+    # plan margin 4.97 of the +-5 V leaves 0.03 V: a plan of 1e16 s
+    args = ["simulate", "--plan-margin", "4.97", "--json"]
+    data = check_contract(_invoke(args), args)
+    assert data["planned_arrival_s"] > 1e15
+    assert data["plan_envelope"]["evaluated"] == "phase ends"
+    assert data["plan_envelope"]["inside"]
+
+
+@pytest.mark.parametrize("name", list(LONG_MOVES))
+def test_a_plan_too_long_for_a_file_is_not_exported(tmp_path, name):
+    path = _write_problem(tmp_path, LONG_MOVES[name])
+    for suffix in (".csv", ".json"):
+        target = tmp_path / f"plan{suffix}"
+        _one_line_refusal(["solve", path, "--export", target], "--export:", "rows, above the cap")
+        assert not target.exists()
+
+
+@pytest.mark.parametrize("name", list(LONG_MOVES))
+def test_tune_refuses_the_default_horizon_of_a_very_long_plan(tmp_path, name):
+    path = _write_problem(tmp_path, LONG_MOVES[name])
+    stderr = _one_line_refusal(["tune", path], "the default --horizon", "above the cap")
+    assert "--no-limit" not in stderr  # tune has none
+
+
+def test_tune_refuses_a_huge_horizon():
+    _one_line_refusal(["tune", "--horizon", "1e300"], "(--horizon)", "samples, above the cap")
+    _one_line_refusal(["tune", "--horizon", "40"], "(--horizon)", "MiB of memory")
+
+
+def test_a_plan_file_of_1e150_s_is_one_line(tmp_path):
+    r, tf = BASE["move"]["distance_rad"], 1e150
+    a = 6 * r / tf**2  # rows consistent: x = r from the curvature alone
+    path = tmp_path / "long.csv"
+    path.write_text(f"t_s,position_rad,velocity_rad_s,acceleration_rad_s2\n0,0,0,{a!r}\n"
+                    f"{tf!r},{r!r},0,{-a!r}\n")
+    _one_line_refusal(["simulate", "--trajectory", path, "--json"],
+                      "samples to check, above the cap", "plan file 'long.csv'")
+
+
+@pytest.mark.parametrize("n", ["100000000", "2000000"])
+def test_report_refuses_a_monte_carlo_set_beyond_the_caps_before_any_work(tmp_path, n,
+                                                                          monkeypatch):
+    import ballscrew_opt.solving as solve_module
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the report solved before it checked --monte-carlo")
+
+    monkeypatch.setattr(solve_module, "solve_problem", no_work)
+    out = tmp_path / "r"
+    stderr = _one_line_refusal(["report", "-o", out, "--monte-carlo", n], "(--monte-carlo)",
+                               "4 runs (2 plans x 2 settings)", "of compute, above the cap")
+    # the message names only what report has: no --horizon, --substeps or --no-limit
+    for flag in ("--horizon", "--substeps", "--no-limit"):
+        assert flag not in stderr
+    assert not out.exists()
+
+
+# The same, as the console script under a 1 GiB address-space limit: each answers (exit 0)
+# or refuses (exit 2) within the limit, where it once needed 3.9 GB or more.
+BOUNDED_CASES = [
+    pytest.param("velocity limit 1e-3", ["simulate", "{file}", "--json"], 0, id="simulate v 1e-3"),
+    pytest.param("velocity limit 1e-3", ["simulate", "{file}", "--trajectory", "time-optimal",
+                                         "--json"], 0, id="simulate v 1e-3 time-optimal"),
+    pytest.param("distance 1e9", ["simulate", "{file}", "--json"], 0, id="simulate r 1e9"),
+    pytest.param(None, ["report", "-o", "{tmp}/r", "--monte-carlo", "100000000"], 2,
+                 id="report mc 1e8"),
+    pytest.param(None, ["adapt", "--plants", "monte-carlo", "--n", "100000000"], 2,
+                 id="adapt n 1e8"),
+]
+
+
+@pytest.mark.parametrize("name, args, code", BOUNDED_CASES)
+def test_bounded_work_in_a_subprocess(tmp_path, name, args, code):
+    file = _write_problem(tmp_path, LONG_MOVES[name]) if name else None
+    args = [str(a).replace("{file}", str(file)).replace("{tmp}", str(tmp_path)) for a in args]
+    try:
+        done = _subprocess(args, timeout_s=60, memory_bytes=1 << 30)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{args}: still running after 60 s")
+    assert "Traceback" not in done.stderr, done.stderr[-500:]
+    assert done.returncode == code, done.stderr[-500:]
+    if code:
+        assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+        assert "out of memory" not in done.stderr
