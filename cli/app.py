@@ -280,28 +280,44 @@ def _root() -> None:
     """Robust time-optimal motion and motor sizing for ball-screw servo axes."""
 
 
+#: One line per command for the top-level --help, whole at 80 columns (click cuts a
+#: longer first sentence with "..."); each command's own --help has the full text.
+SHORT_HELP = {
+    "solve": "Robust time-optimal move: exact, CasADi, cvxpy, bounds.",
+    "simulate": "Closed loop (SMC, GSMC, improved GSMC) over plant sets.",
+    "table1": "Reproduce the paper's Table 1 in closed loop.",
+    "size": "Size motor and ball screw with worst-case move times.",
+    "report": "Write the whole study as Markdown, HTML and JSON.",
+    "tune": "Tune c, eta, phi and the plan margin on the box.",
+    "identify": "The (beta, alpha) box a logged move is consistent with.",
+    "adapt": "K moves, each re-planned on the box learnt so far.",
+}
+
+
 def _register() -> None:
     # Command modules import only typer and the light parts of the library.
     from bsopt import solve
 
-    app.command("solve", cls=BsoptCommand)(solve.solve)
+    app.command("solve", cls=BsoptCommand, short_help=SHORT_HELP["solve"])(solve.solve)
     from bsopt import simulate, table1
 
-    app.command("simulate", cls=BsoptCommand)(simulate.simulate)
-    app.command("table1", cls=BsoptCommand)(table1.table1)
+    app.command("simulate", cls=BsoptCommand,
+                short_help=SHORT_HELP["simulate"])(simulate.simulate)
+    app.command("table1", cls=BsoptCommand, short_help=SHORT_HELP["table1"])(table1.table1)
     from bsopt import size
 
-    app.command("size", cls=BsoptCommand)(size.size)
+    app.command("size", cls=BsoptCommand, short_help=SHORT_HELP["size"])(size.size)
     from bsopt import report
 
-    app.command("report", cls=BsoptCommand)(report.report)
+    app.command("report", cls=BsoptCommand, short_help=SHORT_HELP["report"])(report.report)
     from bsopt import tune
 
-    app.command("tune", cls=BsoptCommand)(tune.tune)
+    app.command("tune", cls=BsoptCommand, short_help=SHORT_HELP["tune"])(tune.tune)
     from bsopt import adapt, identify
 
-    app.command("identify", cls=BsoptCommand)(identify.identify)
-    app.command("adapt", cls=BsoptCommand)(adapt.adapt)
+    app.command("identify", cls=BsoptCommand,
+                short_help=SHORT_HELP["identify"])(identify.identify)
+    app.command("adapt", cls=BsoptCommand, short_help=SHORT_HELP["adapt"])(adapt.adapt)
 
 
 _register()

@@ -1,0 +1,21 @@
+"""The top-level --help lists every command whole at 80 columns (issue 18, item 9)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_top_level_help_is_whole_at_80_columns():
+    script = Path(sys.executable).parent / "bsopt"
+    out = subprocess.run([str(script), "--help"], capture_output=True, text=True, cwd=ROOT,
+                         env={"COLUMNS": "80", "PATH": str(script.parent)}, timeout=60)
+    assert out.returncode == 0
+    lines = out.stdout.splitlines()
+    commands = lines[lines.index("Commands:") + 1:]
+    names = [line.split()[0] for line in commands if line.strip()]
+    assert names == ["solve", "simulate", "table1", "size", "report", "tune", "identify",
+                     "adapt"]
+    assert all(len(line) <= 80 for line in lines)
+    assert not any(line.rstrip().endswith("...") for line in commands)
