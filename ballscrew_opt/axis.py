@@ -555,6 +555,8 @@ def unlimited_speed_warning(problem: Problem) -> str | None:
     """
     import math as _math
 
+    from ballscrew_opt.units import number
+
     axis = getattr(problem, "axis", None)
     if axis is None or _math.isfinite(problem.limits.velocity_max_rad_s):
         return None
@@ -562,8 +564,9 @@ def unlimited_speed_warning(problem: Problem) -> str | None:
                                    axis.screw_length_m, "fixed-supported"))
     return (
         "[axis] without `limits.velocity_max_rad_s`: nothing limits the plan's speed; the "
-        f"{axis.screw_diameter_m * 1e3:g} mm x {axis.screw_length_m:g} m screw allows about "
-        f"{rpm:.0f} rpm = {rpm * 2 * _math.pi / 60:.0f} rad/s (80 % of critical, "
+        f"{number(axis.screw_diameter_m * 1e3)} mm x {number(axis.screw_length_m)} m screw "
+        f"allows about {number(rpm, decimals=0)} rpm = "
+        f"{number(rpm * 2 * _math.pi / 60, decimals=0)} rad/s (80 % of critical, "
         "fixed-supported, root 0.8 d), and the motor's maximum speed is not known: set "
         "limits.velocity_max_rad_s"
     )

@@ -7,12 +7,17 @@ a key with neither is unitless ("–", as are the ratios and text of
 :data:`UNITLESS`). "u" is the problem's input unit (V on the
 paper's rig, A or N·m for a current or torque command).
 
+:func:`number` is the one number formatter of every table and message (at most a
+few significant digits, exponent form for very large and very small magnitudes).
+
 Adding a field to a section of :class:`ballscrew_opt.spec.Problem`: give it a unit
 here unless its name carries it (or list it in :data:`UNITLESS`), and a meaning
 unless the name says it; tests/test_report_units.py checks the units.
 """
 
 from __future__ import annotations
+
+import math
 
 #: Units of the problem's parameters ("u" = the problem's input unit, V on the rig).
 UNITS = {
@@ -100,3 +105,45 @@ def unit_of(name: str) -> str:
 def meaning_of(name: str) -> str:
     """What a problem key means ("" where its name says it)."""
     return MEANINGS.get(name, "")
+
+
+#: Significant digits :func:`number` prints by default.
+NUMBER_DIGITS = 6
+
+
+def number(value, digits: int = NUMBER_DIGITS, unit: str = "", *, decimals: int | None = None,
+           missing: str = "-") -> str:
+    """A number as every table and message prints it: never hundreds of digits.
+
+    Parameters
+    ----------
+    value : float, int or None
+        The number (any unit); None and NaN print as ``missing``, infinities as
+        ``inf`` / ``-inf``.
+    digits : int, default NUMBER_DIGITS
+        Significant digits at most (Python's ``g``: the exponent form from
+        10**digits up and below 1e-4, so 1e300 prints as ``1e+300``, 1.57e300 % as
+        ``1.57e+302``).
+    unit : str
+        Appended after a space.
+    decimals : int, optional
+        Fixed decimals instead (a column of seconds, ``0.67760``) while the magnitude
+        is below 10**digits; from there the ``g`` form above.
+
+    Returns
+    -------
+    str
+    """
+    if value is None:
+        text = missing
+    else:
+        x = float(value) if not isinstance(value, int) else value
+        if isinstance(x, float) and math.isnan(x):
+            text = missing
+        elif isinstance(x, float) and math.isinf(x):
+            text = "inf" if x > 0 else "-inf"
+        elif decimals is not None and abs(x) < 10.0**digits:
+            text = f"{x:.{decimals}f}"
+        else:
+            text = f"{x:.{digits}g}"
+    return f"{text} {unit}".rstrip() if unit else text

@@ -15,6 +15,7 @@ import numpy as np
 
 from ballscrew_opt.errors import InfeasibleError
 from ballscrew_opt.sizing.spec import SizingSpec
+from ballscrew_opt.units import number
 
 if TYPE_CHECKING:
     from ballscrew_opt.sizing.catalogue import Catalogue
@@ -197,11 +198,11 @@ class SizingResult:
         summary = self.failure_summary()
         top = summary[0]
         u = top["nearest_miss_utilisation"]
-        by = "unbounded" if not math.isfinite(u) else f"{(u - 1) * 100:.1f} % over"
+        by = "unbounded" if not math.isfinite(u) else f"{number((u - 1) * 100, 3)} % over"
         message = (
             f"no candidate passes all checks ({len(self.passes)} tried); `{top['check']}` failed "
             f"most often ({top['failed']} of {len(self.passes)}), nearest miss at utilisation "
-            f"{u:.3g} ({by}; {CHECK_DESCRIPTIONS[top['check']]})"
+            f"{number(u, 3)} ({by}; {CHECK_DESCRIPTIONS[top['check']]})"
         )
         quantities = {"regen_energy": ("regen_energy_per_braking_j", "regen_energy_capacity_j",
                                        "J per braking", "J capacity"),
@@ -212,8 +213,8 @@ class SizingResult:
             j = CHECKS.index(top["check"])
             i = int(np.argmin(np.where(self.utilisation[:, j] > 1.0 + PASS_TOLERANCE,
                                        self.utilisation[:, j], np.inf)))
-            message += (f"; nearest: {self.name(i)}, {self.columns[value][i]:.4g} {what} "
-                        f"against {self.columns[limit][i]:.4g} {cap}")
+            message += (f"; nearest: {self.name(i)}, {number(self.columns[value][i], 4)} "
+                        f"{what} against {number(self.columns[limit][i], 4)} {cap}")
         return message
 
     def require_feasible(self) -> SizingResult:
