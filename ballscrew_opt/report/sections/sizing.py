@@ -95,13 +95,31 @@ def _lead_marks(sizing: dict | None) -> dict:
     }
 
 
+def _check_sizing_file(path: Path) -> None:
+    """``--sizing SPEC`` names a regular file (a FIFO, a folder, a device: one line each)."""
+    import os
+    import stat
+
+    from ballscrew_opt.files import file_kind
+
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise SpecError(f"--sizing {str(path)!r}: file does not exist") from None
+    except OSError as exc:
+        raise SpecError(f"--sizing {str(path)!r}: cannot be read ({exc.strerror or exc})"
+                        ) from None
+    if not stat.S_ISREG(mode):
+        raise SpecError(f"--sizing {str(path)!r}: is {file_kind(mode)}; a sizing spec must be "
+                        "a regular file")
+
+
 def prepare(run: Run) -> None:
     """Read the spec and the catalogues before any work."""
     options = run.options
     if run.sizing_path is not None:
         run.sizing_path = Path(run.sizing_path)
-        if not run.sizing_path.is_file():
-            raise SpecError(f"--sizing {str(run.sizing_path)!r}: file does not exist")
+        _check_sizing_file(run.sizing_path)
         run.sizing_inputs = _read_sizing(run.sizing_path, options.catalogues)
     elif options.catalogues:
         raise SpecError("`catalogues` are used by the sizing section; give a sizing spec too")
