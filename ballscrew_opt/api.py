@@ -203,7 +203,8 @@ ADAPT_FRICTION = ("separate", "in-d")
 
 
 def adapt_setting(problem: ProblemLike = None, setting: str = "problem",
-                  progress: Callable[[int, int], None] | None = None) -> Setting:
+                  progress: Callable[[int, int], None] | None = None, limit: bool = True,
+                  limit_names: dict | None = None) -> Setting:
     """The controller setting ``adapt`` runs with (``bsopt adapt --setting``).
 
     Parameters
@@ -215,6 +216,9 @@ def adapt_setting(problem: ProblemLike = None, setting: str = "problem",
         setting settles every vertex plant within the input limits).
     progress : callable(done, total), optional
         The tuning's progress.
+    limit, limit_names
+        The tuning's request caps and how their messages name the inputs
+        (:func:`ballscrew_opt.studies.tune.tune`).
     """
     from ballscrew_opt.studies.simulate import Setting
 
@@ -226,7 +230,7 @@ def adapt_setting(problem: ProblemLike = None, setting: str = "problem",
         from ballscrew_opt.studies.tune import tune as _tune
 
         with _parameters():
-            tuned = _tune(problem, progress=progress)
+            tuned = _tune(problem, progress=progress, limit=limit, limit_names=limit_names)
         if not tuned.feasible:
             raise InfeasibleError("bsopt tune found no setting that settles every vertex plant "
                                   "within the input limits on the prior box")
@@ -254,6 +258,8 @@ def adapt(
     horizon_s: float | None = None,
     band: str | float | None = None,
     substeps: int | None = None,
+    limit: bool = True,
+    limit_names: dict | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> AdaptReport:
     """K moves back and forth, each planned on the box the earlier logs identified
@@ -287,6 +293,11 @@ def adapt(
         Settling band (``"10um"``, ``"5counts"``, rad); default the problem's.
     substeps : int, optional
         RK4 steps per sample; default chosen from the plants and the prior box.
+    limit : bool, default True
+        Refuse moves whose batches are beyond the request caps (docs/simulation.md),
+        before the plants are drawn and again before the first move; False runs them.
+    limit_names : dict, optional
+        How those messages name the inputs (the CLI gives its flags).
     progress : callable(done, total), optional
         Called after each move.
 
@@ -300,8 +311,9 @@ def adapt(
         mean f_c width); ``.inconsistent_logs``, ``.disturbance_bound``.
     """
     from ballscrew_opt.studies.adapt import adapt as _adapt
-    from ballscrew_opt.studies.simulate import plant_set
+    from ballscrew_opt.studies.simulate import check_quantise, check_run, plant_set
     from ballscrew_opt.studies.summary import adapt_report
+    from ballscrew_opt.studies.tune import DEFAULT_HORIZON_S
 
     with _parameters():
         problem = _problem(problem)
@@ -318,6 +330,11 @@ def adapt(
         if problem.rig.encoder_counts_per_rev is None:
             raise SpecError("bsopt adapt identifies from encoder counts: the problem needs "
                             "`rig.encoder_counts_per_rev`")
+        check_quantise(problem, quantise, limit_names)
+        # before the plants are drawn (the default horizon is at least DEFAULT_HORIZON_S)
+        n_plants = {"nominal": 1, "vertices": 24}.get(plants, n)
+        check_run(n_plants, horizon_s or DEFAULT_HORIZON_S, problem.controller.sample_time_s,
+                  substeps, n_plants, limit_names, limit=limit)
         if isinstance(setting, str):
             chosen, source = adapt_setting(problem, setting), setting
         else:
@@ -328,7 +345,8 @@ def adapt(
         result = _adapt(problem, batch, moves, chosen, horizon_s=horizon_s, quantise=quantise,
                         band=band, substeps=substeps,
                         progress=progress, setting_source=source,
-                        separate_friction=friction == "separate")
+                        separate_friction=friction == "separate", limit=limit,
+                        limit_names=limit_names)
         return adapt_report(problem, result)
 
 

@@ -8,14 +8,25 @@ from typing import Annotated
 
 import typer
 
+from ballscrew_opt.units import number
 from bsopt.common import (
+    HORIZON_PLAN_HELP,
     BandOption,
+    CountOption,
     ForceOption,
     JsonOption,
+    NoLimitOption,
+    PlantsOption,
     ProblemArgument,
+    QuantiseOption,
+    SeedOption,
     SubstepsOption,
     band_text,
     check_band,
+    check_run_options,
+    horizon_option,
+    limit_names,
+    nominal_flags,
     print_json,
     read_problem,
     with_progress,
@@ -26,7 +37,9 @@ FRICTION = ("separate", "in-d")
 
 
 def _pct(value: float) -> str:
-    return f"{value:+.1f}" if math.isfinite(value) else "-"
+    if not math.isfinite(value):
+        return "-"
+    return ("+" if value >= 0 else "") + number(value, decimals=1)
 
 
 def _one_plant_table(report, problem):
@@ -44,10 +57,10 @@ def _one_plant_table(report, problem):
         table.add_row(
             f"{k + 1} {'+' if move['direction'] > 0 else '-'}",
             f"{aggregates.beta_box_percent[k, 0]:.3g}",
-            f"{aggregates.alpha_box_percent[k, 0]:.3g}", f"{move['planned_t_f_s']:.5f}",
+            f"{aggregates.alpha_box_percent[k, 0]:.3g}", number(move["planned_t_f_s"], decimals=5),
             _pct(move["gain_vs_fixed_percent"]), _pct(move["above_own_optimum_percent"]),
-            f"{settle:.5f}" if settle is not None else "never",
-            f"{move['max_abs_input']:.3f}", "yes" if move["true_plant_inside"] else "NO",
+            number(settle, decimals=5) if settle is not None else "never",
+            number(move["max_abs_input"], decimals=3), "yes" if move["true_plant_inside"] else "NO",
         )
     return table
 
@@ -64,11 +77,13 @@ def _many_plants_table(report, problem):
     for k in range(report.result.n_moves):
         worst = float(m.worst_settling_s[k])
         table.add_row(
-            str(k + 1), f"{m.mean_planned_t_f_s[k]:.5f}", f"{m.time_saved_percent[k]:.1f}",
-            f"{m.mean_above_own_optimum_percent[k]:.2f}",
-            f"{m.max_above_own_optimum_percent[k]:.2f}",
-            f"{m.true_plant_inside_percent[k]:.0f}", str(int(m.never_settled[k])),
-            f"{worst:.4f}" if math.isfinite(worst) else "-", f"{m.max_abs_input[k]:.3f}",
+            str(k + 1), number(m.mean_planned_t_f_s[k], decimals=5),
+            number(m.time_saved_percent[k], decimals=1),
+            number(m.mean_above_own_optimum_percent[k], decimals=2),
+            number(m.max_above_own_optimum_percent[k], decimals=2),
+            number(m.true_plant_inside_percent[k], decimals=0), str(int(m.never_settled[k])),
+            number(worst, decimals=4) if math.isfinite(worst) else "-",
+            number(m.max_abs_input[k], decimals=3),
         )
     return table
 
@@ -76,9 +91,9 @@ def _many_plants_table(report, problem):
 def adapt(
     problem_path: ProblemArgument = None,
     moves: Annotated[int, typer.Option(help="Moves K, back and forth.")] = 5,
-    plants: Annotated[str, typer.Option(help="nominal, vertices or monte-carlo.")] = "nominal",
-    n: Annotated[int, typer.Option("--n", help="Monte Carlo plants.")] = 200,
-    seed: Annotated[int, typer.Option(help="Seed of Monte Carlo plants and random d.")] = 0,
+    plants: PlantsOption = "nominal",
+    n: CountOption = 200,
+    seed: SeedOption = 0,
     beta: Annotated[float | None, typer.Option(help="True beta of the nominal plant.")] = None,
     alpha: Annotated[float | None, typer.Option(help="True alpha of the nominal plant.")] = None,
     disturbance: Annotated[
@@ -88,20 +103,16 @@ def adapt(
         str, typer.Option(help="Controller setting: problem ([controller] and "
                           "input.feedback_margin) or tune (bsopt tune once on the prior box).")
     ] = "problem",
-    quantise: Annotated[
-        bool, typer.Option(help="The controller sees encoder counts and D/A steps.")
-    ] = False,
+    quantise: QuantiseOption = False,
     friction: Annotated[
         str, typer.Option(help="Dry friction (plant.coulomb_*): separate (identify the "
                           "(beta, alpha, f_c) box, plan on it, the law compensates f_c; |d| <= "
                           "D) or in-d (friction counted in d: |d| <= D + coulomb_max).")
     ] = "separate",
-    horizon: Annotated[
-        float | None, typer.Option(help="Simulated time of each move, s (default: max(1.5 s, "
-                                   "3 t_f)).", show_default=False)
-    ] = None,
+    horizon: horizon_option(f"Of each move. {HORIZON_PLAN_HELP}", default_shown=False) = None,
     band: BandOption = None,
     substeps: SubstepsOption = None,
+    no_limit: NoLimitOption = False,
     json_output: JsonOption = False,
     plot: Annotated[
         Path | None, typer.Option(help="Figure of the boxes and planned times (png, pdf, svg).")
@@ -122,10 +133,7 @@ def adapt(
         raise SpecError(f"`--moves` ({moves}) must be >= 1")
     if moves > 100:
         raise SpecError(f"`--moves` ({moves}) must be <= 100")
-    if n < 1:
-        raise SpecError(f"`--n` ({n}) must be >= 1")
-    if seed < 0:
-        raise SpecError(f"`--seed` ({seed}) must be >= 0")
+    n = check_run_options(n, seed, horizon)
     if setting not in SETTINGS:
         raise SpecError(f"`--setting` ({setting!r}) must be one of: {', '.join(SETTINGS)}")
     if friction not in FRICTION:
@@ -135,8 +143,6 @@ def adapt(
             raise SpecError(f"`{name}` ({value!r}) must be a finite number > 0")
     if alpha is not None and not (math.isfinite(alpha) and alpha >= 0):
         raise SpecError(f"`--alpha` ({alpha!r}) must be a finite number >= 0")
-    if horizon is not None and not (math.isfinite(horizon) and horizon > 0):
-        raise SpecError(f"`--horizon` ({horizon!r}) must be a finite number > 0 s")
     if plants != "nominal":
         refuse_ignored({"--beta": beta is not None, "--alpha": alpha is not None,
                         "--disturbance": given("disturbance")},
@@ -152,15 +158,28 @@ def adapt(
         from ballscrew_opt.files import check_output_file
 
         check_output_file(plot, "--plot", force)
-    chosen = (with_progress("tuning on the prior box", lambda progress: api.adapt_setting(
-        problem, "tune", progress=progress)) if setting == "tune"
-        else api.adapt_setting(problem, setting))
+    names = limit_names(plants, substeps, nominal_flags(plants, beta, alpha))
+    if setting == "tune":  # the moves' request is refused before the tuning runs
+        from ballscrew_opt.studies.simulate import check_quantise, check_run
+        from ballscrew_opt.studies.tune import DEFAULT_HORIZON_S
+
+        count = {"nominal": 1, "vertices": 24}.get(plants, n)
+        check_quantise(problem, quantise, names)
+        check_run(count, horizon or DEFAULT_HORIZON_S, problem.controller.sample_time_s,
+                  substeps, count, names, limit=not no_limit)
+        # the tuning runs as `bsopt tune` does: its horizon, its substeps, the vertices
+        tune_names = limit_names("vertices", None, n="the vertex plants of --setting tune",
+                                 horizon="the tuning's max(1.5 s, 3 t_f)")
+        chosen = with_progress("tuning on the prior box", lambda progress: api.adapt_setting(
+            problem, "tune", progress=progress, limit=not no_limit, limit_names=tune_names))
+    else:
+        chosen = api.adapt_setting(problem, setting)
     label = f"{moves} moves x {n} plants" if plants == "monte-carlo" else f"{moves} moves"
     report = with_progress(label, lambda progress: api.adapt(
         problem, moves=moves, plants=plants, n=n, seed=seed, beta=beta, alpha=alpha,
         disturbance=disturbance, setting=chosen, setting_source=setting, quantise=quantise,
         friction=friction, horizon_s=horizon, band=band, substeps=substeps,
-        progress=progress), total=moves)
+        limit=not no_limit, limit_names=names, progress=progress), total=moves)
     result = report.result
     if report.inconsistent_logs:
         pl = problem.plant
@@ -184,9 +203,9 @@ def adapt(
     if result.plants.size == 1:
         console.print(_one_plant_table(report, problem))
         own = float(result.own_optimum_s[0])
-        console.print(f"own optimum {own:.5f} s (its true beta, alpha, the same D and plan "
-                      f"margin); fixed robust plan {result.fixed_robust_t_f_s:.5f} s.",
-                      markup=False)
+        console.print(f"own optimum {number(own, decimals=5)} s (its true beta, alpha, the "
+                      "same D and plan margin); fixed robust plan "
+                      f"{number(result.fixed_robust_t_f_s, decimals=5)} s.", markup=False)
         if result.friction is not None:
             lo, hi = result.own_coulomb[0]
             own_fc = f"{lo:g}" if lo == hi else f"[{lo:g}, {hi:g}]"
@@ -205,9 +224,9 @@ def adapt(
             console.print(f"dry friction {result.friction}: mean width of the f_c box per "
                           f"move {means}; in% counts f_c too.", markup=False)
         console.print(f"plan s: mean planned t_f; saved%: of the fixed robust plan "
-                      f"{result.fixed_robust_t_f_s:.5f} s; own%: above each plant's own robust "
-                      "optimum (same D and plan margin); in%: true plant inside the box; "
-                      "settle s: worst.", markup=False)
+                      f"{number(result.fixed_robust_t_f_s, decimals=5)} s; own%: above each "
+                      "plant's own robust optimum (same D and plan margin); in%: true plant "
+                      "inside the box; settle s: worst.", markup=False)
     s = result.setting
     console.print(f"setting ({setting}): c {s.c_per_s:g} 1/s, eta {s.reaching_margin:g}, phi "
                   f"{s.boundary_layer_rad_s:g} rad/s, plan margin {s.plan_margin:g}; band "

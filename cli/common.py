@@ -21,7 +21,33 @@ ProblemArgument = Annotated[
 JsonOption = Annotated[
     bool, typer.Option("--json", help="Print one JSON object on stdout.", metavar="")
 ]
-# --- the closed-loop options, one spelling for simulate, tune, report, adapt, table1 ---
+# --- the closed-loop options: one definition each, for simulate, tune, report, adapt and
+# table1 (issue 18 item 3). A command takes those its closed loop can use; the default
+# goes in the command's signature (tune's plants are the vertices, simulate's the nominal).
+PlantsOption = Annotated[
+    str,
+    typer.Option("--plants", metavar="SET",
+                 help="Plants: nominal (one), vertices (the box's corners x 6 disturbances) "
+                 "or monte-carlo (--n of them)."),
+]
+CountOption = Annotated[
+    float,
+    typer.Option("--n", metavar="N", help="Monte Carlo plants (a whole number; 1e6 is fine)."),
+]
+SeedOption = Annotated[
+    int, typer.Option("--seed", help="Seed of the Monte Carlo plants and the random disturbances.")
+]
+QuantiseOption = Annotated[
+    bool,
+    typer.Option("--quantise/--no-quantise",
+                 help="The controller sees encoder counts and the D/A quantises the input "
+                 "(rig.encoder_counts_per_rev, rig.dac_bits)."),
+]
+NoLimitOption = Annotated[
+    bool,
+    typer.Option("--no-limit", metavar="", help="Run a request whose estimated time or "
+                 "memory is beyond the caps (docs/simulation.md)."),
+]
 BandOption = Annotated[
     str | None,
     typer.Option("--band", metavar="BAND", show_default=False,
@@ -35,6 +61,38 @@ SubstepsOption = Annotated[
                  help="RK4 steps per controller sample. Default: chosen from the stiffest "
                  "plant (at least 2, h alpha/beta <= 0.25)."),
 ]
+#: --horizon's help where the default is max(1.5 s, 3 t_f) (tune, adapt).
+HORIZON_PLAN_HELP = "Simulated time, s. Default: max(1.5 s, 3 t_f), rounded up."
+
+
+def horizon_option(help_text: str = "Simulated time, s.", default_shown: bool = True):
+    """The ``--horizon`` option (s) with the help of the command's default."""
+    return Annotated[float | None, typer.Option("--horizon", metavar="S", help=help_text,
+                                                show_default=default_shown)]
+
+
+def check_run_options(n: float | None = None, seed: int | None = None,
+                      horizon: float | None = None) -> int | None:
+    """The closed-loop options' rules, one line naming the flag, before any work.
+
+    Parameters
+    ----------
+    n : float, optional
+        ``--n``: a whole number >= 1 (returned as int).
+    seed : int, optional
+        ``--seed``: a whole number >= 0.
+    horizon : float, optional
+        ``--horizon``, s: finite and > 0.
+    """
+    from ballscrew_opt.errors import SpecError
+
+    if n is not None and not (math.isfinite(n) and n >= 1 and n == int(n)):
+        raise SpecError(f"`--n` ({n:g}) must be a whole number >= 1")
+    if seed is not None and seed < 0:
+        raise SpecError(f"`--seed` ({seed}) must be a whole number >= 0")
+    if horizon is not None and not (math.isfinite(horizon) and horizon > 0):
+        raise SpecError(f"`--horizon` ({horizon!r}) must be a finite number > 0 s")
+    return None if n is None else int(n)
 
 
 def check_band(band: str | None) -> None:
@@ -43,6 +101,46 @@ def check_band(band: str | None) -> None:
         from ballscrew_opt.spec import parse_band
 
         parse_band(band, "--band")
+
+
+def limit_names(plants: str | None = "nominal", substeps: int | None = None,
+                plant_flags: str = "", **names: str) -> dict[str, str]:
+    """How the request caps' messages name the inputs: the flags of the command run.
+
+    The keys of :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES` (``n``, ``horizon``,
+    ``substeps``, ``sample_time``, ``no_limit``) and ``quantise``.
+
+    Parameters
+    ----------
+    plants : str, optional
+        The ``--plants`` given: the count is ``--n`` for monte-carlo, else the set.
+    substeps : int, optional
+        ``--substeps`` as given; None: chosen from the stiffest plant, which the
+        message then says (with ``plant_flags``, the flags that set that plant).
+    **names
+        Overrides (a command without a flag names what sets the value instead).
+    """
+    auto = "chosen from the stiffest plant's alpha/beta"
+    out = {
+        "n": "--n" if plants == "monte-carlo" else f"--plants {plants}",
+        "horizon": "--horizon",
+        "substeps": "--substeps" if substeps is not None else (
+            f"{auto}, here of {plant_flags}; --substeps sets them" if plant_flags
+            else f"{auto}; --substeps sets them"),
+        "sample_time": "controller.sample_time_s", "quantise": "--quantise",
+        "no_limit": "--no-limit",
+    }
+    out.update(names)
+    return out
+
+
+def nominal_flags(plants: str, beta: float | None, alpha: float | None) -> str:
+    """The flags that set the nominal plant, for :func:`limit_names` ("--beta 1e-300")."""
+    if plants != "nominal":
+        return ""
+    return " and ".join(f"{flag} {value:g}" for flag, value in (("--beta", beta),
+                                                                  ("--alpha", alpha))
+                        if value is not None)
 
 
 def band_text(band: dict | None, rad: float) -> str:
@@ -100,19 +198,24 @@ def print_json(value) -> None:
 
 
 def fmt(value: float | None, digits: int = 4, unit: str = "") -> str:
-    """A number for a table: significant digits, '-' for missing or non-finite."""
+    """A number for a table: significant digits (:func:`ballscrew_opt.units.number`),
+    '-' for missing or non-finite."""
+    from ballscrew_opt.units import number
+
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
-    text = f"{value:.{digits}g}" if abs(value) < 1e5 else f"{value:.{digits}e}"
-    return f"{text} {unit}".rstrip()
+    return number(value, digits, unit)
 
 
 def percent(value: float | None) -> str:
+    """A signed percentage with two decimals (exponent form when huge), '-' when missing."""
     if value is None or not math.isfinite(value):
         return "-"
     if abs(value) < 0.005:  # no "-0.00 %" beside "+0.00 %" for what rounds to zero
         return "0.00 %"
-    return f"{value:+.2f} %"
+    from ballscrew_opt.units import number
+
+    return ("+" if value > 0 else "") + number(value, decimals=2, unit="%")
 
 
 ForceOption = Annotated[

@@ -8,7 +8,14 @@ from typing import Annotated
 
 import typer
 
-from bsopt.common import BandOption, ProblemArgument, check_band
+from bsopt.common import (
+    BandOption,
+    NoLimitOption,
+    ProblemArgument,
+    SubstepsOption,
+    check_band,
+    limit_names,
+)
 
 SizingOption = Annotated[
     Path | None,
@@ -59,7 +66,8 @@ AdaptOption = Annotated[
 def command_line(problem_path: Path | None, sizing: Path | None, output: Path, force: bool,
                  monte_carlo: int, seed: int, intervals: int, catalogues=(),
                  paper_comparison: bool = False, tune: bool = False,
-                 adapt_moves: int = 0, band: str | None = None) -> str:
+                 adapt_moves: int = 0, band: str | None = None, substeps: int | None = None,
+                 no_limit: bool = False) -> str:
     """The command that reproduces this report, every option spelled out."""
     words = ["bsopt", "report"]
     if problem_path is not None:
@@ -78,6 +86,10 @@ def command_line(problem_path: Path | None, sizing: Path | None, output: Path, f
         words += ["--adapt-moves", str(adapt_moves)]
     if band is not None:
         words += ["--band", band]
+    if substeps is not None:
+        words += ["--substeps", str(substeps)]
+    if no_limit:
+        words.append("--no-limit")
     if force:
         words.append("--force")
     return shlex.join(words)
@@ -103,6 +115,8 @@ def report(
     tune: TuneOption = False,
     adapt_moves: AdaptOption = 0,
     band: BandOption = None,
+    substeps: SubstepsOption = None,
+    no_limit: NoLimitOption = False,
 ) -> None:
     """Write DIR/report.md, DIR/report.html (self-contained), report.json and the figures."""
     from rich.console import Console
@@ -119,9 +133,13 @@ def report(
     options = ReportOptions(
         monte_carlo=monte_carlo, seed=seed, intervals=intervals,
         command=command_line(problem_path, sizing, output, force, monte_carlo, seed, intervals,
-                             catalogues, paper_comparison, tune, adapt_moves, band),
+                             catalogues, paper_comparison, tune, adapt_moves, band,
+                             substeps, no_limit),
         paper_comparison=paper_comparison, tune=tune, catalogues=catalogues,
-        adapt_moves=adapt_moves, band=band,
+        adapt_moves=adapt_moves, band=band, substeps=substeps, limit=not no_limit,
+        # the report chooses its horizons (docs/report.md); the plants: --n, or named
+        limit_names=limit_names("monte-carlo", substeps,
+                                horizon="a horizon the report chooses"),
     )
     check_output_dir(output, force)
     console = Console(stderr=True)

@@ -10,13 +10,22 @@ import typer
 
 from bsopt.common import (
     BandOption,
+    CountOption,
     ForceOption,
     JsonOption,
+    NoLimitOption,
+    PlantsOption,
     ProblemArgument,
+    QuantiseOption,
+    SeedOption,
     SubstepsOption,
     band_text,
     check_band,
+    check_run_options,
     fmt,
+    horizon_option,
+    limit_names,
+    nominal_flags,
     print_json,
     read_problem,
     table_console,
@@ -78,20 +87,15 @@ def simulate(
             "(columns t_s, position_rad, velocity_rad_s, acceleration_rad_s2; see solve --export)."
         ),
     ] = "paper",
-    plants: Annotated[
-        str, typer.Option(help="nominal, vertices (4 x 6 disturbances) or monte-carlo.")
-    ] = "nominal",
-    n: Annotated[
-        float,
-        typer.Option("--n", metavar="N", help="Monte Carlo plants (a whole number; 1e6 is fine)."),
-    ] = 1000,
-    seed: Annotated[int, typer.Option(help="Seed of Monte Carlo plants and random d.")] = 0,
+    plants: PlantsOption = "nominal",
+    n: CountOption = 1000,
+    seed: SeedOption = 0,
     disturbance: Annotated[
         str, typer.Option(help="Nominal plant's d: none, constant, sinusoid, random, coulomb.")
     ] = "none",
     beta: Annotated[float | None, typer.Option(help="True beta of the nominal plant.")] = None,
     alpha: Annotated[float | None, typer.Option(help="True alpha of the nominal plant.")] = None,
-    horizon: Annotated[float, typer.Option(help="Simulated time, s.")] = 1.5,
+    horizon: horizon_option() = 1.5,
     band: BandOption = None,
     tolerance_counts: Annotated[
         float | None, typer.Option(hidden=True, help="Settling band, encoder counts (old "
@@ -125,15 +129,9 @@ def simulate(
         typer.Option("--lambda", help="GSMC lambda, 1/s (default: largest that fits)."),
     ] = None,
     saturate: Annotated[bool, typer.Option(help="Clip u to the input limits u_min..u_max.")] = True,
-    quantise: Annotated[
-        bool, typer.Option(help="Rig encoder counts and D/A bits (from the problem's rig section).")
-    ] = False,
+    quantise: QuantiseOption = False,
     substeps: SubstepsOption = None,
-    no_limit: Annotated[
-        bool,
-        typer.Option("--no-limit", metavar="", help="Run a request whose estimated time or "
-                     "memory is beyond the caps (docs/simulation.md)."),
-    ] = False,
+    no_limit: NoLimitOption = False,
     json_output: JsonOption = False,
     plot: Annotated[Path | None, typer.Option(help="Write theta/u figure (png, pdf, svg).")] = None,
     log: Annotated[
@@ -149,9 +147,7 @@ def simulate(
     from ballscrew_opt.errors import SpecError
 
     controller_class(controller)  # unknown name -> one-line error before any work
-    if not (math.isfinite(n) and n >= 1 and n == int(n)):
-        raise SpecError(f"`--n` ({n:g}) must be a whole number >= 1")
-    n = int(n)
+    n = check_run_options(n, seed, horizon)
     for name, value in (("--tolerance-counts", tolerance_counts),
                         ("--tolerance-rad", tolerance_rad)):
         if value is not None and not (math.isfinite(value) and value > 0):
@@ -167,8 +163,6 @@ def simulate(
     for name, value in (("--c", c), ("--beta", beta)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise SpecError(f"`{name}` ({value!r}) must be a finite number > 0")
-    if seed < 0:
-        raise SpecError(f"`--seed` ({seed}) must be >= 0")
     from bsopt.common import given, options_named, refuse_ignored
 
     if plants != "nominal":
@@ -204,10 +198,7 @@ def simulate(
         check_output_file(log, "--log", force, suffixes=(".csv",))
     from ballscrew_opt.studies.simulate import HISTORY_PLANTS, simulate_problem
 
-    limit_names = {"n": "--n" if plants == "monte-carlo" else "--plants", "horizon": "--horizon",
-                   "substeps": "--substeps", "sample_time": "controller.sample_time_s",
-                   "quantise": "--quantise",
-                   "no_limit": "--no-limit"}
+    names = limit_names(plants, substeps, nominal_flags(plants, beta, alpha))
     flags = {"c_per_s": ("--c", c), "reaching_margin": ("--eta", eta),
              "boundary_layer_rad_s": ("--phi", phi), "smc_gain_kd": ("--kd", kd),
              "linear_gain_kd": ("--kd", kd), "gsmc_lambda_per_s": ("--lambda", gsmc_lambda),
@@ -232,7 +223,7 @@ def simulate(
                 quantise=quantise, substeps=substeps,
                 # the figure's plants only; --log (one plant) needs its history too
                 history_plants=HISTORY_PLANTS if plot is not None or log is not None else 0,
-                limit=not no_limit, limit_names=limit_names, progress=progress,
+                limit=not no_limit, limit_names=names, progress=progress,
             )
 
     # the plant count is the library's (vertices: 24, or 48 with dry friction)

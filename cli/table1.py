@@ -4,9 +4,13 @@ from __future__ import annotations
 
 from bsopt.common import (
     JsonOption,
+    NoLimitOption,
     ProblemArgument,
     SubstepsOption,
+    check_run_options,
     fmt,
+    horizon_option,
+    limit_names,
     print_json,
     read_problem,
     table_console,
@@ -25,14 +29,21 @@ _PAIRS = (
 
 
 def table1(problem_path: ProblemArgument = None, json_output: JsonOption = False,
-           substeps: SubstepsOption = None) -> None:
+           horizon: horizon_option("Simulated time of each run, s. Default: 3 s.",
+                                   default_shown=False) = None,
+           substeps: SubstepsOption = None, no_limit: NoLimitOption = False) -> None:
     """Reproduce Table 1: closed form, improved GSMC, GSMC and SMC (paper vs ours).
 
-    The band is the paper's (arrival within one encoder count), not --band.
+    The paper's runs: its nominal plant with Coulomb friction, with and without the
+    rig's quantisation, the band of one encoder count (not --band).
     """
     from ballscrew_opt.studies.simulate import table1 as build
 
-    data = build(read_problem(problem_path), substeps=substeps)
+    check_run_options(horizon=horizon)
+    names = limit_names("nominal", substeps, n="the paper's nominal plant")
+    given = {} if horizon is None else {"horizon_s": horizon}  # else the library's 3 s
+    data = build(read_problem(problem_path), substeps=substeps, limit=not no_limit,
+                 limit_names=names, **given)
     if json_output:
         print_json(data)
         return

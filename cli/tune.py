@@ -9,13 +9,23 @@ from typing import Annotated
 
 import typer
 
+from ballscrew_opt.units import number
 from bsopt.common import (
+    HORIZON_PLAN_HELP,
     BandOption,
+    CountOption,
     ForceOption,
     JsonOption,
+    NoLimitOption,
+    PlantsOption,
     ProblemArgument,
+    QuantiseOption,
+    SeedOption,
     SubstepsOption,
     check_band,
+    check_run_options,
+    horizon_option,
+    limit_names,
     print_json,
     read_problem,
     with_progress,
@@ -44,7 +54,7 @@ def _unit(problem) -> str:
 def _num(value: float, digits: int = 4) -> str:
     if value is None or not math.isfinite(value):
         return "never" if value == math.inf else "-"
-    return f"{value:.{digits}g}"
+    return number(value, digits)
 
 
 def _table(result, problem, unit: str):
@@ -76,8 +86,8 @@ def _table(result, problem, unit: str):
 
 
 def _caption(result, problem, unit: str) -> list[str]:
-    plants = ("vertex x disturbance plants" if result.plants_name == "vertices"
-              else "plants")
+    plants = {"vertices": "vertex x disturbance plants", "monte-carlo": "Monte Carlo plants",
+              "nominal": "nominal plant"}.get(result.plants_name, "plants")
     limits = f"[{problem.input.u_min:g}, {problem.input.u_max:g}] {unit}"
     lines = [
         f"{result.n_plants} {plants}, time-optimal plan, settling band "
@@ -93,7 +103,13 @@ def _caption(result, problem, unit: str) -> list[str]:
 
 def _check_command(target: str | None, result, band: str | None, with_setting: bool) -> str:
     words = ["bsopt", "simulate"] + ([target] if target else [])
-    words += ["--plants", "vertices", "--trajectory", "time-optimal"]
+    words += ["--plants", result.plants_name, "--trajectory", "time-optimal"]
+    if result.plants_name == "monte-carlo":
+        words += ["--n", str(result.n_plants)]
+    if result.seed:
+        words += ["--seed", str(result.seed)]
+    if result.quantise:
+        words.append("--quantise")
     if with_setting:
         s = result.best.setting
         words += ["--c", f"{s.c_per_s:g}", "--eta", f"{s.reaching_margin:g}",
@@ -108,11 +124,10 @@ def _check_command(target: str | None, result, band: str | None, with_setting: b
 def tune(
     problem_path: ProblemArgument = None,
     write: WriteOption = None,
-    horizon: Annotated[
-        float | None,
-        typer.Option(help="Simulated time, s. Default: max(1.5 s, 3 t_f), rounded up.",
-                     show_default=False),
-    ] = None,
+    horizon: horizon_option(HORIZON_PLAN_HELP, default_shown=False) = None,
+    plants: PlantsOption = "vertices",
+    n: CountOption = 1000,
+    seed: SeedOption = 0,
     band: BandOption = None,
     tolerance_counts: Annotated[
         float | None, typer.Option(hidden=True, help="Settling band, encoder counts (old "
@@ -123,14 +138,16 @@ def tune(
                                    "--band Xrad).", show_default=False)
     ] = None,
     substeps: SubstepsOption = None,
+    quantise: QuantiseOption = False,
+    no_limit: NoLimitOption = False,
     json_output: JsonOption = False,
     force: ForceOption = False,
 ) -> None:
     """Tune c, eta, phi and the plan margin for the smallest worst-case settling.
 
-    The improved GSMC follows the time-optimal plan on the 24 vertex x
-    disturbance plants; a setting counts only if every plant settles and no
-    request leaves the input limits.
+    The improved GSMC follows the time-optimal plan on the plants (default the 24
+    vertex x disturbance plants); a setting counts only if every plant settles and
+    no request leaves the input limits.
     """
     from ballscrew_opt.errors import InfeasibleError, SpecError
     from ballscrew_opt.problem_io import default_problem_path
@@ -143,8 +160,11 @@ def tune(
         raise SpecError(f"`--tolerance-counts` ({tolerance_counts!r}) must be a finite number > 0")
     if tolerance_rad is not None and not (math.isfinite(tolerance_rad) and tolerance_rad > 0):
         raise SpecError(f"`--tolerance-rad` ({tolerance_rad!r}) must be a finite number > 0")
-    if horizon is not None and not (math.isfinite(horizon) and horizon > 0):
-        raise SpecError(f"`--horizon` ({horizon!r}) must be a finite number > 0 s")
+    n = check_run_options(n, seed, horizon)
+    from bsopt.common import given, refuse_ignored
+
+    if plants != "monte-carlo":
+        refuse_ignored({"--n": given("n")}, f"with --plants {plants} (Monte Carlo only)")
     check_band(band)
     problem = read_problem(problem_path)
     source = problem_path if problem_path is not None else default_problem_path()
@@ -161,8 +181,10 @@ def tune(
             "tolerance_rad": "--tolerance-rad", "tolerance_counts": "--tolerance-counts"}):
         settle = settling_band(problem, band, tolerance_rad, tolerance_counts)
 
+    names = limit_names(plants, substeps)
     result = with_progress("tuning", lambda progress: run_tune(
-        problem, horizon_s=horizon, tolerance_rad=settle.rad, substeps=substeps,
+        problem, plants=plants, n=n, seed=seed, horizon_s=horizon, tolerance_rad=settle.rad,
+        substeps=substeps, quantise=quantise, limit=not no_limit, limit_names=names,
         progress=progress))
 
     written = None

@@ -62,7 +62,8 @@ def test_plot_writes_a_figure(tmp_path):
         (["--alpha", "-1"], "`--alpha` (-1.0) must be a finite number >= 0"),
         (["--beta", "0"], "`--beta` (0.0) must be a finite number > 0"),
         (["--c", "nan"], "`--c` (nan) must be a finite number > 0"),
-        (["--plants", "monte-carlo", "--n", "3", "--seed", "-1"], "`--seed` (-1) must be >= 0"),
+        (["--plants", "monte-carlo", "--n", "3", "--seed", "-1"],
+         "`--seed` (-1) must be a whole number >= 0"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args, message):

@@ -72,6 +72,14 @@ class ReportOptions:
     band : str or float, optional
         The settling band of every closed-loop run (``"10um"``, ``"5counts"``, rad);
         default the problem's (:func:`ballscrew_opt.studies.simulate.settling_band`).
+    substeps : int, optional
+        RK4 steps per controller sample of every closed-loop run (default: chosen
+        from the stiffest plant).
+    limit : bool, default True
+        Refuse closed-loop runs beyond the request caps (docs/simulation.md).
+    limit_names : dict, optional
+        How those messages name the inputs (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives flags).
     """
 
     monte_carlo: int = DEFAULT_MONTE_CARLO
@@ -83,6 +91,9 @@ class ReportOptions:
     catalogues: tuple = ()
     adapt_moves: int = 0
     band: str | float | None = None
+    substeps: int | None = None
+    limit: bool = True
+    limit_names: dict | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.monte_carlo, bool) or not (
@@ -95,6 +106,9 @@ class ReportOptions:
             isinstance(self.intervals, int) and self.intervals >= 2
         ):
             raise SpecError(f"`--intervals` ({self.intervals!r}) must be a whole number >= 2")
+        if self.substeps is not None and (isinstance(self.substeps, bool) or not (
+                isinstance(self.substeps, int) and self.substeps >= 1)):
+            raise SpecError(f"`--substeps` ({self.substeps!r}) must be a whole number >= 1")
         if isinstance(self.adapt_moves, bool) or not (
             isinstance(self.adapt_moves, int) and 0 <= self.adapt_moves <= ADAPT_MOVES_MAX
         ):

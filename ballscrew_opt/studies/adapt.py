@@ -477,7 +477,7 @@ def _plan(problem, box, direction, margin):
 def certify_plans(
     problem: Problem, boxes, direction: float, setting: Setting, floor: float,
     options: SimulationOptions, tolerance_rad: float, *, sample_average: bool = True,
-    seed: int = 0, rounds: int = CERT_ROUNDS,
+    seed: int = 0, rounds: int = CERT_ROUNDS, limit: bool = True,
 ) -> Certificate:
     """Plan each box's move and raise its plan margin until the plan is certified.
 
@@ -511,6 +511,9 @@ def certify_plans(
         Horizon, substeps and quantisation of the move.
     tolerance_rad : float
         Settling band, rad.
+    limit : bool, default True
+        Refuse a batch beyond the request caps (:func:`adapt` checks the largest
+        itself, naming its parameters, and passes False).
 
     Returns
     -------
@@ -576,7 +579,8 @@ def certify_plans(
                            friction=friction if pb.has_coulomb else None)
         law = _box_law(problem, test_plans, test_boxes, setting, floor, t_grid, sample_average,
                        d_law)
-        metrics = simulate(law, test, options, tolerance_rad=tolerance_rad).metrics
+        metrics = simulate(law, test, options, tolerance_rad=tolerance_rad,
+                           limit=limit).metrics
         done_rounds += 1
         split = np.cumsum([per_box[i] for i in todo])[:-1]
         u_max = np.array([x.max() for x in np.split(metrics.max_abs_u_requested, split)])
@@ -621,6 +625,8 @@ def adapt(
     certify: bool = True,
     reaching_floor: bool = True,
     separate_friction: bool = True,
+    limit: bool = True,
+    limit_names: dict | None = None,
 ) -> AdaptResult:
     """Simulate ``moves`` moves back and forth, re-planning on the identified box.
 
@@ -671,12 +677,25 @@ def adapt(
         the friction in d (|d| <= D + coulomb_max) for the identifier and the law,
         the planner keeping the problem's friction interval. No effect without
         friction.
+    limit : bool, default True
+        Refuse moves whose batches (the plants, and the certificates' vertex plants)
+        are beyond the request caps (docs/simulation.md), before the first move.
+    limit_names : dict, optional
+        How those messages name the inputs (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives flags).
 
     Returns
     -------
     AdaptResult
     """
-    from ballscrew_opt.studies.simulate import settling_band
+    from ballscrew_opt.simulation.batch import auto_substeps
+    from ballscrew_opt.simulation.plant import vertex_plants
+    from ballscrew_opt.studies.simulate import (
+        check_quantise,
+        check_run,
+        limit_names_of,
+        settling_band,
+    )
     from ballscrew_opt.studies.tune import default_horizon_s
 
     if int(moves) != moves or moves < 1:
@@ -685,6 +704,8 @@ def adapt(
     if counts_rev is None:
         raise SpecError("identification reads encoder counts: the problem needs "
                         "`rig.encoder_counts_per_rev`")
+    names = limit_names_of(limit_names)
+    check_quantise(problem, quantise, names)
     settle_band = settling_band(problem, band, tolerance_rad)
     tolerance_rad = settle_band.rad
     pb = problem.plant
@@ -697,17 +718,24 @@ def adapt(
     if horizon_s is None:
         horizon_s = default_horizon_s(robust_t_f_s(problem, prior, 0.0))
     ts = problem.controller.sample_time_s
+    corners = vertex_plants(problem)
     if substeps is None:  # the stiffer of the true plants and the prior box's corners
-        from ballscrew_opt.simulation.batch import auto_substeps
-        from ballscrew_opt.simulation.plant import vertex_plants
-
-        substeps = max(auto_substeps(plants, ts), auto_substeps(vertex_plants(problem), ts))
+        substeps = max(auto_substeps(plants, ts), auto_substeps(corners, ts))
+    # before the first move: the plants' batch (every history kept) and the certificates'
+    # (4 corners x the disturbance cases x the f_c ends, per plant; metrics only)
+    n = plants.size
+    check_run(n, horizon_s, ts, substeps, n, names, plants=plants, limit=limit)
+    check_run(n, horizon_s, ts, substeps, 0, names, plants=corners, limit=limit)
+    if certify:
+        per_plant = 4 * len(_certificate_cases()) * (2 if pb.has_coulomb else 1)
+        check_run(per_plant * n, horizon_s, ts, substeps, 0,
+                  {**names, "n": f"{per_plant} certificate plants x {n} plants, {names['n']}"},
+                  limit=limit)
     options = SimulationOptions(
         horizon_s, substeps=substeps,
         encoder_counts_per_rev=counts_rev if quantise else None,
         dac_bits=problem.rig.dac_bits if quantise else None,
     )
-    n = plants.size
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
     q = 2.0 * math.pi / counts_rev
     d_id = identification_bound(problem)  # D (+ dry friction, as d): the polygon cut
@@ -739,7 +767,7 @@ def adapt(
         etas.append(floor)
         if certify:
             cert = certify_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
-                                 sample_average=sample_average, seed=1000 + k)
+                                 sample_average=sample_average, seed=1000 + k, limit=False)
             plans, margins[k], certified[k] = cert.plans, cert.plan_margin, cert.certified
         else:
             cache: dict[tuple, Trajectory] = {}
@@ -758,7 +786,8 @@ def adapt(
             inside[k] &= ((coulomb_boxes[k, :, 0] <= own_c[:, 0])
                           & (own_c[:, 1] <= coulomb_boxes[k, :, 1]))
         law = _box_law(problem, plans, boxes, st, floor, t_grid, sample_average, d_law)
-        run = simulate(law, plants, options, tolerance_rad=tolerance_rad, history="all")
+        run = simulate(law, plants, options, tolerance_rad=tolerance_rad, history="all",
+                       limit=False)  # checked before the first move
         metrics, hist = run.metrics, run.history
         settle[k] = metrics.settling_time_s
         max_u[k] = metrics.max_abs_u_requested

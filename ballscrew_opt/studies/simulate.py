@@ -285,9 +285,74 @@ def run(
     return RunReport(sim, planned, extra or {})
 
 
-#: How the caps' messages name the inputs when the library is called directly.
+#: How the caps' messages name the inputs when the library is called directly (the
+#: parameters of :func:`simulate_problem`, :func:`table1`, ``tune`` and ``adapt``); the CLI
+#: gives the flags of the command run instead (cli/common.limit_names).
 LIBRARY_LIMIT_NAMES = {"n": "n", "horizon": "horizon_s", "substeps": "substeps",
-                       "sample_time": "controller.sample_time_s", "no_limit": "limit=False"}
+                       "sample_time": "controller.sample_time_s", "quantise": "quantise",
+                       "no_limit": "limit=False"}
+
+
+def limit_names_of(names: dict | None) -> dict:
+    """:data:`LIBRARY_LIMIT_NAMES` with the caller's names over them."""
+    return {**LIBRARY_LIMIT_NAMES, **(names or {})}
+
+
+def check_quantise(problem: Problem, quantise: bool, names: dict | None = None) -> None:
+    """Refuse ``quantise`` on a problem with neither encoder nor D/A: it would change nothing.
+
+    One rule for every closed-loop study (``simulate``, ``tune``, ``adapt``); the
+    message names ``names["quantise"]`` (the CLI: ``--quantise``).
+    """
+    if quantise and problem.rig.encoder_counts_per_rev is None and problem.rig.dac_bits is None:
+        raise SpecError(f"`{limit_names_of(names)['quantise']}` needs "
+                        "`rig.encoder_counts_per_rev` or `rig.dac_bits`; the problem gives "
+                        "neither, so there is nothing to quantise")
+
+
+def check_run(n_plants: int, horizon_s: float, sample_time_s: float, substeps: int | None,
+              history_plants: int = 0, names: dict | None = None, *,
+              plants: PlantSet | None = None, limit: bool = True) -> None:
+    """Refuse a closed-loop request before any work, naming the inputs as ``names`` does.
+
+    The sample count is capped whatever ``limit`` says (the sample grid is held in
+    memory: :data:`~ballscrew_opt.simulation.batch.MAX_SAMPLES`); with ``limit``, the
+    estimated time and memory (:func:`~ballscrew_opt.simulation.batch.check_request`)
+    and, given ``plants`` and ``substeps``, the RK4 step's stability
+    (:func:`~ballscrew_opt.simulation.batch.check_step`).
+
+    Parameters
+    ----------
+    n_plants : int
+        Plants of the largest batch the study runs.
+    horizon_s, sample_time_s : float, s
+    substeps : int or None
+        None: estimated at the default (the run chooses them from the plants).
+    history_plants : int
+        Plants whose histories the batch keeps.
+    names : dict, optional
+        How the messages name the inputs (:data:`LIBRARY_LIMIT_NAMES` keys).
+    plants : PlantSet, optional
+        The plants, for the step's stability.
+    limit : bool
+        False: only the sample count is capped.
+    """
+    from ballscrew_opt.simulation.batch import MAX_SAMPLES, check_request, check_step
+    from ballscrew_opt.units import number
+
+    names = limit_names_of(names)
+    samples = horizon_s / sample_time_s
+    if not (math.isfinite(samples) and samples <= MAX_SAMPLES):
+        raise SpecError(
+            f"{number(horizon_s, 4)} s ({names['horizon']}) / {number(sample_time_s, 4)} s "
+            f"({names['sample_time']}) is {number(samples, 4)} samples, above the cap of "
+            f"{MAX_SAMPLES:.0e} (whatever {names['no_limit']} says); ask for less"
+        )
+    if not limit:
+        return
+    check_request(n_plants, horizon_s, sample_time_s, substeps, history_plants, names)
+    if plants is not None and substeps is not None:
+        check_step(plants, sample_time_s, substeps, names)
 
 
 def simulate_problem(
@@ -331,20 +396,14 @@ def simulate_problem(
     -------
     RunReport
     """
-    from ballscrew_opt.simulation.batch import check_request, check_step
-
     controller_class(controller)  # an unknown name fails before any work
-    names = {**LIBRARY_LIMIT_NAMES, **(limit_names or {})}
-    if quantise and problem.rig.encoder_counts_per_rev is None and problem.rig.dac_bits is None:
-        # it would change nothing: refuse it rather than run the unquantised loop
-        raise SpecError(f"`{names.get('quantise', 'quantise')}` needs "
-                        "`rig.encoder_counts_per_rev` or `rig.dac_bits`; the problem gives "
-                        "neither, so there is nothing to quantise")
+    names = limit_names_of(limit_names)
+    check_quantise(problem, quantise, names)
     n_plants = {"nominal": 1, "vertices": 24}.get(plants, n)
     kept = min(n_plants, history_plants)
-    if limit:  # before any planning, and before the plants are drawn
-        check_request(n_plants, horizon_s, problem.controller.sample_time_s, substeps, kept,
-                      names)
+    # before any planning, and before the plants are drawn
+    check_run(n_plants, horizon_s, problem.controller.sample_time_s, substeps, kept, names,
+              limit=limit)
     options = SimulationOptions(
         horizon_s,
         substeps=substeps,
@@ -384,9 +443,9 @@ def simulate_problem(
         "band": settle_band.to_dict(),
     }
     options = options.resolve(batch, law.sample_time_s)
-    if limit:  # again with the substeps the plants chose, then the step's stability
-        check_request(n_plants, horizon_s, law.sample_time_s, options.substeps, kept, names)
-        check_step(batch, law.sample_time_s, options.substeps, names)
+    # again with the substeps the plants chose, then the step's stability
+    check_run(batch.size, horizon_s, law.sample_time_s, options.substeps, kept, names,
+              plants=batch, limit=limit)
     history = np.arange(kept) if kept else None
     return run(law, batch, options, tolerance_rad, extra=extra, progress=progress,
                history=history, limit=False)
@@ -409,17 +468,35 @@ TABLE1_HORIZON_S = 3.0
 
 
 def table1(problem: Problem, horizon_s: float = TABLE1_HORIZON_S,
-           substeps: int | None = None) -> dict:
+           substeps: int | None = None, limit: bool = True,
+           limit_names: dict | None = None) -> dict:
     """The paper's Table 1 beside ours.
 
     Our rows: the closed form, and simulations of the improved GSMC, GSMC and SMC
     on the nominal plant (beta_hat, alpha_hat) with Coulomb friction of level D,
     without and with the rig's encoder and D/A quantisation, saturation on,
     arrival = first time within TABLE1_TOLERANCE_COUNTS of r.
+
+    Parameters
+    ----------
+    problem : Problem
+    horizon_s : float, s
+        Simulated time of each run.
+    substeps : int, optional
+        RK4 steps per sample (default: chosen from the plant).
+    limit : bool, default True
+        Refuse runs beyond the request caps (docs/simulation.md) before any.
+    limit_names : dict, optional
+        How those messages name the inputs (:data:`LIBRARY_LIMIT_NAMES` keys).
     """
     cf = closed_form_arrival(problem)
     tol = default_tolerance_rad(problem, TABLE1_TOLERANCE_COUNTS)
     plants = nominal_plants(problem, disturbance="coulomb")
+    ts = problem.controller.sample_time_s
+    chosen = substeps if substeps is not None else SimulationOptions(horizon_s).resolve(
+        plants, ts).substeps
+    check_run(plants.size, horizon_s, ts, chosen, plants.size,
+              {"n": "the nominal plant", **(limit_names or {})}, plants=plants, limit=limit)
     trajectory = cf.trajectory()
     rows = [{
         "method": "Closed form estimation", "controller": "", "t_f_s": cf.t_min_s,
@@ -436,7 +513,7 @@ def table1(problem: Problem, horizon_s: float = TABLE1_HORIZON_S,
         for name, label in (("improved-gsmc", "Improved GSMC"), ("gsmc", "GSMC"),
                             ("smc", "SMC")):
             controller = build_controller(name, problem, trajectory)
-            report = run(controller, plants, options, tol)
+            report = run(controller, plants, options, tol, limit=False)  # checked above
             m = report.metrics
             accel = trajectory.acceleration_rad_s2 if name == "improved-gsmc" else math.nan
             if name == "gsmc":
@@ -481,8 +558,12 @@ def compare_plans(
     horizon_s: float = 1.5,
     tolerance_rad: float | None = None,
     substeps: int | None = None,
+    limit: bool = True,
 ) -> dict:
     """Both plans under one setting on one plant set: per-plan metrics and the verdict.
+
+    ``limit``: refuse a batch beyond the request caps
+    (:func:`~ballscrew_opt.simulation.batch.check_limits`).
 
     Returns
     -------
@@ -501,7 +582,7 @@ def compare_plans(
             reaching_margin=setting.reaching_margin,
             boundary_layer_rad_s=setting.boundary_layer_rad_s,
         )
-        out[kind] = simulate(controller, plants, options, tol).metrics
+        out[kind] = simulate(controller, plants, options, tol, limit=limit).metrics
         out["t_f"][kind] = trajectory.duration_s
     a = np.nan_to_num(out["time-optimal"].settling_time_s, nan=np.inf)
     b = np.nan_to_num(out["paper"].settling_time_s, nan=np.inf)

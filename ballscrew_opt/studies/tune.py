@@ -234,6 +234,7 @@ def evaluate_settings(
     options: SimulationOptions,
     tolerance_rad: float,
     progress: Callable[[int], None] | None = None,
+    limit: bool = True,
 ) -> list[Score]:
     """Simulate every setting on every plant, many settings per batch.
 
@@ -250,6 +251,10 @@ def evaluate_settings(
         Settling band, rad.
     progress : callable(k), optional
         Called with the number of settings finished after each batch.
+    limit : bool, default True
+        Refuse a batch beyond the caps of
+        :func:`~ballscrew_opt.simulation.batch.check_limits` (:func:`tune` checks its
+        largest batch itself, naming its parameters, and passes False).
 
     Returns
     -------
@@ -265,7 +270,7 @@ def evaluate_settings(
         chunk = list(settings[start:start + per_batch])
         m = len(chunk)
         law = settings_controller(problem, chunk, plans, t_grid, n)
-        result = simulate_batch(law, tile_plants(plants, m), options)
+        result = simulate_batch(law, tile_plants(plants, m), options, limit=limit)
         settle = settling_time_s(result.t_s, result.theta_rad, law.target_rad, tolerance_rad)
         settle = settle.reshape(m, n)
         u_req = result.u_requested.reshape(result.u_requested.shape[0], m, n)
@@ -284,13 +289,14 @@ def simulate_setting(
     options: SimulationOptions,
     tolerance_rad: float,
     plan: Trajectory | None = None,
+    limit: bool = True,
 ) -> Score:
     """One setting run exactly as ``bsopt simulate --trajectory time-optimal`` runs it.
 
     :class:`ImprovedGSMC` with the setting's c, eta and phi (phi = 0: sgn) follows
     the time-optimal plan with the setting's plan margin, on ``plants`` in one
     batch. A plan margin the planner cannot meet gives an inadmissible score
-    (never settled = every plant).
+    (never settled = every plant). ``limit``: as :func:`evaluate_settings`.
     """
     from ballscrew_opt.errors import InfeasibleError, SolverError
     from ballscrew_opt.studies.simulate import plan_trajectory
@@ -304,7 +310,7 @@ def simulate_setting(
         problem, plan, c_per_s=setting.c_per_s, reaching_margin=setting.reaching_margin,
         boundary_layer_rad_s=setting.boundary_layer_rad_s,
     )
-    result = simulate_batch(law, plants, options)
+    result = simulate_batch(law, plants, options, limit=limit)
     settle = settling_time_s(result.t_s, result.theta_rad, law.target_rad, tolerance_rad)
     return score_runs(setting, settle, result.u_requested, law.u_min, law.u_max, plan.duration_s)
 
@@ -402,7 +408,8 @@ class TuneResult:
     settings_evaluated : int
         Settings simulated (search, verification and baseline).
     plants_name : str
-        ``"vertices"`` or ``"given"`` (plants passed in).
+        The plant set's name (``"vertices"``, ``"nominal"``, ``"monte-carlo"``), or
+        ``"given"`` (plants passed in).
     n_plants : int
     horizon_s, tolerance_rad, sample_time_s : float
     substeps : int
@@ -415,6 +422,10 @@ class TuneResult:
         The coarse grid in the problem's units and the refinement rule.
     controller_defaulted : bool
         The problem had no ``[controller]`` section (its defaults were the baseline).
+    seed : int
+        Seed of the plant set (Monte Carlo plants, random disturbances).
+    quantise : bool
+        The runs quantised the measurement and the input (rig encoder, D/A).
     """
 
     best: Score
@@ -432,6 +443,8 @@ class TuneResult:
     search: dict
     controller_defaulted: bool = False
     band: SettlingBand | None = None
+    seed: int = 0
+    quantise: bool = False
 
     @property
     def setting(self) -> Setting:
@@ -476,7 +489,8 @@ class TuneResult:
             "controller_defaulted": self.controller_defaulted,
             "settings_evaluated": self.settings_evaluated,
             "verified": [s.to_dict() for s in self.verified],
-            "plants": {"set": self.plants_name, "n": self.n_plants},
+            "plants": {"set": self.plants_name, "n": self.n_plants, "seed": self.seed},
+            "quantise": self.quantise,
             "trajectory": "time-optimal",
             "horizon_s": self.horizon_s,
             "tolerance_rad": self.tolerance_rad,
@@ -511,12 +525,17 @@ def baseline_setting(problem: Problem) -> Setting:
 def tune(
     problem: Problem,
     *,
-    plants: PlantSet | None = None,
+    plants: PlantSet | str | None = None,
+    n: int = 1000,
+    seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
     horizon_s: float | None = None,
     tolerance_rad: float | None = None,
     substeps: int | None = None,
     band=None,
+    quantise: bool = False,
+    limit: bool = True,
+    limit_names: dict | None = None,
     refine_steps: Sequence[float] = REFINE_STEPS,
     keep: int = KEEP,
     verify: int = VERIFY,
@@ -534,8 +553,12 @@ def tune(
     Parameters
     ----------
     problem : Problem
-    plants : PlantSet, optional
-        Default: the vertex x disturbance set, ``plant_set(problem, "vertices")``.
+    plants : PlantSet or str, optional
+        The plants, or a set's name for ``plant_set(problem, name, n, seed)``
+        (nominal, vertices, monte-carlo). Default: the vertex x disturbance set,
+        ``"vertices"``.
+    n, seed : int
+        Monte Carlo plants (``plants="monte-carlo"``) and the seed of a named set.
     progress : callable(done, total), optional
         Called after each batch with settings done and an estimate of the total.
     horizon_s : float, optional
@@ -549,6 +572,15 @@ def tune(
     band : str or float, optional
         Settling band with a unit (``"10um"``, ``"5counts"``) or in rad; default the
         problem's (:func:`ballscrew_opt.studies.simulate.settling_band`).
+    quantise : bool
+        Quantise the measurement and the input with the rig's encoder and D/A
+        (``rig.encoder_counts_per_rev``, ``rig.dac_bits``; at least one is needed).
+    limit : bool, default True
+        Refuse a search whose batch (settings x plants) is beyond the request caps
+        (docs/simulation.md), before any batch runs.
+    limit_names : dict, optional
+        How those messages name the inputs (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives flags).
     refine_steps : sequence of float
         Lattice step of each refinement, log2 units (coarse grid: 1).
     keep : int
@@ -568,7 +600,14 @@ def tune(
         The problem cannot move even without a plan margin.
     """
     from ballscrew_opt.errors import InfeasibleError, SolverError
-    from ballscrew_opt.studies.simulate import plan_trajectory, plant_set, settling_band
+    from ballscrew_opt.studies.simulate import (
+        check_quantise,
+        check_run,
+        limit_names_of,
+        plan_trajectory,
+        plant_set,
+        settling_band,
+    )
 
     if int(keep) != keep or keep < 1:
         raise SpecError(f"`keep` ({keep!r}) must be a whole number >= 1")
@@ -576,9 +615,13 @@ def tune(
         raise SpecError(f"`verify` ({verify!r}) must be a whole number >= 1")
     if any(not (math.isfinite(x) and x > 0) for x in refine_steps):
         raise SpecError(f"`refine_steps` ({tuple(refine_steps)!r}) must be numbers > 0")
+    names = limit_names_of({"n": "plants", **(limit_names or {})})
+    check_quantise(problem, quantise, names)
     plants_name = "given"
     if plants is None:
-        plants, plants_name = plant_set(problem, "vertices"), "vertices"
+        plants = "vertices"
+    if isinstance(plants, str):
+        plants, plants_name = plant_set(problem, plants, n, seed), plants
     settle_band = settling_band(problem, band, tolerance_rad)
     tolerance_rad = settle_band.rad
 
@@ -588,7 +631,11 @@ def tune(
     ts = problem.controller.sample_time_s
     if horizon_s is None:
         horizon_s = default_horizon_s(t_f0)
-    options = SimulationOptions(horizon_s, substeps=substeps).resolve(plants, ts)
+    options = SimulationOptions(
+        horizon_s, substeps=substeps,
+        encoder_counts_per_rev=problem.rig.encoder_counts_per_rev if quantise else None,
+        dac_bits=problem.rig.dac_bits if quantise else None,
+    ).resolve(plants, ts)
     lattice = _Lattice(
         bases=(COARSE_PLAN_MARGIN[0] * u_range, COARSE_REACHING_MARGIN[0] * u_range,
                COARSE_BOUNDARY_LAYER[0] * v_peak0, COARSE_SLOPE[0] / t_f0),
@@ -631,7 +678,7 @@ def tune(
 
         for setting, score in zip(
             todo, evaluate_settings(problem, todo, plants, plans, options, tolerance_rad,
-                                    progress=report), strict=True):
+                                    progress=report, limit=False), strict=True):
             scores[setting] = score
 
     def ranked() -> list[Score]:
@@ -646,6 +693,12 @@ def tune(
             f"{_round(lattice.c_max):g} 1/s (c T_s <= {MAX_SLOPE_SAMPLES:g}), below the "
             f"smallest the search tries for this {t_f0:.4g} s move ({c_low:g} 1/s): the "
             "controller samples too slowly for the move")
+    # the largest batch, before any runs: settings x plants, every history kept
+    per_batch = max(1, MAX_PLANTS_PER_BATCH // plants.size)
+    batch_names = {**names, "n": f"{per_batch} setting{'s' if per_batch > 1 else ''} of the "
+                   f"search x {plants.size} plants, {names['n']}"}
+    check_run(per_batch * plants.size, options.horizon_s, ts, options.substeps,
+              per_batch * plants.size, batch_names, plants=plants, limit=limit)
     # at most: the coarse grid, 16 neighbours of `keep` settings per round, the verification
     estimate[0] = n_coarse + len(refine_steps) * MAX_ROUNDS_PER_STEP * keep * 16 + verify + 1
     evaluate(coarse)
@@ -661,11 +714,11 @@ def tune(
     finalists = [s for s in ranked() if math.isfinite(s.plan_t_f_s)][:verify]
     verified = sorted(
         (simulate_setting(problem, s.setting, plants, options, tolerance_rad,
-                          plans[s.setting.plan_margin]) for s in finalists),
+                          plans[s.setting.plan_margin], limit=False) for s in finalists),
         key=Score.key,
     )
     baseline = simulate_setting(problem, baseline_setting(problem), plants, options,
-                                tolerance_rad)
+                                tolerance_rad, limit=False)
     best = verified[0] if verified and verified[0].key() <= baseline.key() else baseline
     evaluated = len(scores) + len(verified) + 1
     if progress is not None:
@@ -693,6 +746,7 @@ def tune(
             "verify": verify,
         },
         controller_defaulted=bool(getattr(problem, "controller_defaulted", False)),
+        seed=int(seed), quantise=bool(quantise),
     )
 
 

@@ -58,14 +58,15 @@ def _outside_rel(result) -> np.ndarray:
 
 def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: int,
                      vertex_set: PlantSet, horizon_s: float, tolerance_rad: float,
-                     tuning: dict | None = None) -> tuple[dict, dict]:
+                     tuning: dict | None = None, **run_options) -> tuple[dict, dict]:
     """K moves back and forth, each planned on the box the earlier moves identified.
 
     Runs :func:`ballscrew_opt.studies.adapt.adapt` (``bsopt adapt``) once
     on the box-centre plant without disturbance followed by the vertex x disturbance
     set of the closed-loop verification, with the setting the report verifies last,
     its horizon and its settling band; ``tuning`` (the tuner's ``to_dict()``, when the
-    setting is the tuner's) names it (:func:`~ballscrew_opt.report.settings.setting_name`).
+    setting is the tuner's) names it (:func:`~ballscrew_opt.report.settings.setting_name`);
+    ``run_options`` (``substeps``, ``limit``, ``limit_names``) go to ``adapt``.
 
     Returns
     -------
@@ -87,7 +88,7 @@ def adaptive_section(problem, setting_key: str, setting: study.Setting, moves: i
 
     plants = _join_plants(nominal_plants(problem), vertex_set)
     result = adapt(problem, plants, moves, setting, horizon_s=horizon_s,
-                   tolerance_rad=tolerance_rad, setting_source=setting_key)
+                   tolerance_rad=tolerance_rad, setting_source=setting_key, **run_options)
     fixed = result.fixed_robust_t_f_s
     outside = _outside_rel(result)
     planned, settle = result.planned_t_f_s[:, 1:], result.settling_time_s[:, 1:]
@@ -146,7 +147,10 @@ def collect(run: Run) -> None:
     last_key, last_setting = run.settings[-1]
     run.data["adaptive"], run.state["adaptive"] = adaptive_section(
         run.problem, last_key, last_setting, run.options.adapt_moves, run.vertex_set,
-        run.horizon_s, run.tolerance_rad, run.data["closed_loop"]["tuning"])
+        run.horizon_s, run.tolerance_rad, run.data["closed_loop"]["tuning"],
+        substeps=run.options.substeps, limit=run.options.limit,
+        limit_names={**(run.options.limit_names or {}),
+                     "n": "the box-centre plant and the vertex set"})
 
 
 def figures(run: Run) -> None:

@@ -16,6 +16,7 @@ import numpy as np
 from ballscrew_opt.report.document import Block, Figure, Heading, Paragraph, Table
 from ballscrew_opt.report.section import Run, Section
 from ballscrew_opt.report.settings import (
+    COMPARISON_HORIZON_S,
     SETTING_NAMES,
     closed_loop_settings,
     horizons,
@@ -63,8 +64,10 @@ def _plan_summary(metrics, planned_s: float) -> dict:
     }
 
 
-def _comparison(problem, setting: study.Setting, plants, horizon_s: float) -> tuple[dict, dict]:
-    cmp = study.compare_plans(problem, setting, plants, horizon_s=horizon_s)
+def _comparison(problem, setting: study.Setting, plants, horizon_s: float, options
+                ) -> tuple[dict, dict]:
+    cmp = study.compare_plans(problem, setting, plants, horizon_s=horizon_s,
+                              substeps=options.substeps, limit=options.limit)
     out = {kind: _plan_summary(cmp[kind], cmp["t_f"][kind]) for kind in study.TRAJECTORIES}
     out["sooner_everywhere"] = cmp["sooner_everywhere"]
     fast = np.nan_to_num(cmp["time-optimal"].settling_time_s, nan=np.inf)
@@ -120,15 +123,16 @@ def _figure_cases(problem, settings, with_paper: bool, vertex_set, names: dict[s
     ] + fast
 
 
-def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict
-                  ) -> tuple[list[dict], list]:
+def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict,
+                  report_options) -> tuple[list[dict], list]:
     """Each figure's run: its controller on its plants (the Table 1 plant = box centre
     with Coulomb friction D, or the vertex set)."""
     rows, batches = [], []
     for file, label, name, plan, setting, plants, plant_label in cases:
         controller = study.build_controller(name, problem, plan, **_overrides(setting))
-        options = SimulationOptions(figure_horizon_s[name])
-        report = study.run(controller, plants, options, tolerance_rad)
+        options = SimulationOptions(figure_horizon_s[name], substeps=report_options.substeps)
+        report = study.run(controller, plants, options, tolerance_rad,
+                           limit=report_options.limit)
         summary = report.summary
         rows.append({
             "file": file, "label": label, "controller": name, "plants": plant_label,
@@ -145,8 +149,24 @@ def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict
     return rows, batches
 
 
+def _check_requests(run: Run, horizon_s: float, vertex_set=None) -> None:
+    """The section's largest batches against the request caps, named as the command's
+    flags (``options.limit_names``): the Monte Carlo set and, when drawn, the vertex set."""
+    options = run.options
+    names = options.limit_names or {}
+    ts = run.problem.controller.sample_time_s
+    study.check_run(options.monte_carlo, horizon_s, ts, options.substeps, 0,
+                    {**names, "n": names.get("n", "monte_carlo")}, limit=options.limit)
+    if vertex_set is not None:
+        study.check_run(vertex_set.size, horizon_s, ts, options.substeps, vertex_set.size,
+                        {**names, "n": "the vertex set"}, plants=vertex_set,
+                        limit=options.limit)
+
+
 def prepare(run: Run) -> None:
     run.setting_keys = setting_keys(run.problem, run.paper_problem, run.options.tune)
+    # before any work, with the shortest horizon the section can take (1.5 s)
+    _check_requests(run, COMPARISON_HORIZON_S)
 
 
 def steps(run: Run) -> list[str]:
@@ -167,8 +187,12 @@ def _tune(run: Run) -> dict:
         if run.progress is not None:
             run.progress(f"{TUNING_STEP}: {done} of ~{total} settings", at, len(run.names))
 
+    options = run.options
     return dict(tune(run.problem, plants=run.vertex_set, progress=tune_progress,
-                     horizon_s=run.horizon_s, tolerance_rad=run.tolerance_rad).to_dict())
+                     horizon_s=run.horizon_s, tolerance_rad=run.tolerance_rad,
+                     substeps=options.substeps, limit=options.limit,
+                     limit_names={**(options.limit_names or {}), "n": "the vertex set"}
+                     ).to_dict())
 
 
 def collect(run: Run) -> None:
@@ -178,6 +202,9 @@ def collect(run: Run) -> None:
     run.horizon_s, figure_horizon_s = horizons(
         run.paper_problem, plan_s, run.solved.results["closed_form"].t_min_s)
     run.vertex_set = vertex_plants(problem, seed=options.seed)
+    # every batch of this section before any runs (and before the Monte Carlo plants
+    # are drawn), at its longest horizon
+    _check_requests(run, max([run.horizon_s, *figure_horizon_s.values()]), run.vertex_set)
     tuned = _tune(run) if "tuned" in run.setting_keys else None
     run.settings = closed_loop_settings(problem, run.setting_keys, tuned)
     names = {key: setting_name(key, tuned) for key in run.setting_keys}
@@ -188,14 +215,15 @@ def collect(run: Run) -> None:
         entry = {"key": key, "name": names[key], "setting": setting_dict(setting)}
         for set_key, plants in (("vertices", run.vertex_set), ("monte_carlo", mc_set)):
             run.tick()
-            entry[set_key], settling = _comparison(problem, setting, plants, run.horizon_s)
+            entry[set_key], settling = _comparison(problem, setting, plants, run.horizon_s,
+                                                   options)
             if set_key == "monte_carlo":
                 mc_settling[key] = settling
         closed_loop.append(entry)
 
     run.tick()
     cases = _figure_cases(problem, run.settings, run.with_paper, run.vertex_set, names)
-    runs, batches = _nominal_runs(problem, run.tolerance_rad, cases, figure_horizon_s)
+    runs, batches = _nominal_runs(problem, run.tolerance_rad, cases, figure_horizon_s, options)
     run.state["closed_loop"] = {"batches": batches, "mc_settling": mc_settling}
     run.data["closed_loop"] = {
         "tolerance_rad": run.tolerance_rad,

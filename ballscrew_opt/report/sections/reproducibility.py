@@ -109,6 +109,8 @@ def metadata_block(problem_path: Path, sizing_path: Path | None, catalogue_paths
             "tune": options.tune,
             "adapt_moves": options.adapt_moves,
             "band": band.to_dict() if band is not None else None,
+            "substeps": options.substeps,
+            "limit": options.limit,
         },
     }
 

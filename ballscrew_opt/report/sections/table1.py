@@ -31,7 +31,11 @@ def collect(run: Run) -> None:
     run.data["table1"] = None
     if run.with_paper:
         run.tick()
-        run.data["table1"] = study.table1(run.problem)
+        options = run.options
+        run.data["table1"] = study.table1(run.problem, substeps=options.substeps,
+                                          limit=options.limit,
+                                          limit_names={**(options.limit_names or {}),
+                                                       "n": "Table 1's nominal plant"})
 
 
 def blocks(data: dict, titles: dict) -> list[Block]:
