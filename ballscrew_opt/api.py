@@ -295,9 +295,13 @@ def adapt(
         RK4 steps per sample; default chosen from the plants and the prior box.
     limit : bool, default True
         Refuse moves whose batches are beyond the request caps (docs/simulation.md),
-        before the plants are drawn and again before the first move; False runs them.
+        before the setting is tuned and the plants are drawn
+        (:func:`ballscrew_opt.studies.adapt.check_adapt_request`) and again before the
+        first move; False runs them.
     limit_names : dict, optional
-        How those messages name the inputs (the CLI gives its flags).
+        How those messages name the inputs (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives its
+        flags).
     progress : callable(done, total), optional
         Called after each move.
 
@@ -311,9 +315,9 @@ def adapt(
         mean f_c width); ``.inconsistent_logs``, ``.disturbance_bound``.
     """
     from ballscrew_opt.studies.adapt import adapt as _adapt
-    from ballscrew_opt.studies.simulate import check_quantise, check_run, plant_set
+    from ballscrew_opt.studies.adapt import check_adapt_request
+    from ballscrew_opt.studies.simulate import plant_set
     from ballscrew_opt.studies.summary import adapt_report
-    from ballscrew_opt.studies.tune import DEFAULT_HORIZON_S
 
     with _parameters():
         problem = _problem(problem)
@@ -330,13 +334,13 @@ def adapt(
         if problem.rig.encoder_counts_per_rev is None:
             raise SpecError("bsopt adapt identifies from encoder counts: the problem needs "
                             "`rig.encoder_counts_per_rev`")
-        check_quantise(problem, quantise, limit_names)
-        # before the plants are drawn (the default horizon is at least DEFAULT_HORIZON_S)
-        n_plants = {"nominal": 1, "vertices": 24}.get(plants, n)
-        check_run(n_plants, horizon_s or DEFAULT_HORIZON_S, problem.controller.sample_time_s,
-                  substeps, n_plants, limit_names, limit=limit)
+        # before a setting is tuned or the plants are drawn (studies.adapt checks the
+        # request again with its own horizon and substeps)
+        check_adapt_request(problem, moves, {"nominal": 1, "vertices": 24}.get(plants, n),
+                            horizon_s=horizon_s, substeps=substeps, quantise=quantise,
+                            limit=limit, limit_names=limit_names)
         if isinstance(setting, str):
-            chosen, source = adapt_setting(problem, setting), setting
+            chosen, source = adapt_setting(problem, setting, limit=limit), setting
         else:
             chosen, source = setting, setting_source or "given"
         batch = (plant_set(problem, plants, n=n, seed=seed, disturbance=disturbance,

@@ -107,8 +107,12 @@ def limit_names(plants: str | None = "nominal", substeps: int | None = None,
                 plant_flags: str = "", **names: str) -> dict[str, str]:
     """How the request caps' messages name the inputs: the flags of the command run.
 
-    The keys of :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES` (``n``, ``horizon``,
-    ``substeps``, ``sample_time``, ``no_limit``) and ``quantise``.
+    The one place a command's flag names are given: every command passes this to the
+    library (``limit_names``), whose one pre-run check
+    (:func:`ballscrew_opt.studies.simulate.check_run`) and the cost model's messages
+    (:mod:`ballscrew_opt.cost`) use them. The keys of
+    :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES` (``n``, ``horizon``,
+    ``substeps``, ``sample_time``, ``no_limit``, ``quantise``, ``moves``).
 
     Parameters
     ----------

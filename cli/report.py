@@ -137,9 +137,9 @@ def report(
                              substeps, no_limit),
         paper_comparison=paper_comparison, tune=tune, catalogues=catalogues,
         adapt_moves=adapt_moves, band=band, substeps=substeps, limit=not no_limit,
-        # the report chooses its horizons (docs/report.md); the plants: --n, or named
-        limit_names=limit_names("monte-carlo", substeps,
-                                horizon="a horizon the report chooses"),
+        # the Monte Carlo count has two spellings; the report names its own horizons
+        limit_names=limit_names("monte-carlo", substeps, n="--n or --monte-carlo",
+                                moves="--adapt-moves"),
     )
     check_output_dir(output, force)
     console = Console(stderr=True)

@@ -88,7 +88,9 @@ def test_tune_names_its_own_flags_in_the_compute_cap():
     line = _error_line(["tune", "--substeps", "1000000000"])
     # 64 settings x 24 vertex plants in one batch, 1658 samples of 0.905 ms in 1.5 s
     assert "1536 plants (64 settings of the search x 24 plants, --plants vertices)" in line
-    assert "1.5 s (--horizon)" in line and "1000000000 substeps (--substeps)" in line
+    # no --horizon given: the message says which horizon tune chose
+    assert "1.5 s (the default --horizon, max(1.5 s, 3 t_f))" in line
+    assert "1000000000 substeps (--substeps)" in line
     assert line.endswith("ask for less, or pass --no-limit")
 
 
@@ -132,8 +134,11 @@ def test_a_tiny_beta_is_named_as_the_flag_that_set_it():
 
 def test_report_names_n_and_no_limit_before_any_work(tmp_path):
     line = _error_line(["report", "-o", tmp_path / "r", "--n", "10000000"])
-    assert line.startswith("bsopt: error: 10000000 plants (--n) x 1.5 s (a horizon the "
-                           "report chooses)")
+    # --n and --monte-carlo are one option; the report chooses its horizon, and its
+    # Monte Carlo set runs once per plan and setting (their compute adds up)
+    assert line.startswith("bsopt: error: 10000000 plants (--n or --monte-carlo) x 1.5 s "
+                           "(the report's horizon, at least 1.5 s)")
+    assert "4 runs (2 plans x 2 settings)" in line
     assert line.endswith("or pass --no-limit")
     assert not (tmp_path / "r").exists()
 

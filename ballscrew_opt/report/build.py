@@ -115,6 +115,20 @@ class ReportOptions:
             raise SpecError(f"`--adapt-moves` ({self.adapt_moves!r}) must be a whole number "
                             f"from 0 (no adaptive section) to {ADAPT_MOVES_MAX}")
 
+    def request_names(self, horizon: str, **names: str) -> dict:
+        """How the request caps' messages name the report's inputs.
+
+        ``limit_names`` (the CLI: its flags) over the library's (these fields:
+        ``monte_carlo``, ``substeps``, ``adapt_moves``, ``limit=False``), then the
+        report's own horizon (the report chooses it; it has no horizon option) and
+        ``names`` over both (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`).
+        """
+        from ballscrew_opt.studies.simulate import limit_names_of
+
+        return {**limit_names_of({"n": "monte_carlo", "moves": "adapt_moves"}),
+                **(self.limit_names or {}), "horizon": horizon, **names}
+
 
 @dataclass(frozen=True)
 class ReportData:

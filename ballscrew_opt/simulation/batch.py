@@ -66,6 +66,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ballscrew_opt.control.sliding import SlidingModeController
+from ballscrew_opt.cost import MAX_SAMPLES, check_samples, check_work
+from ballscrew_opt.cost import g as _g
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.metrics import MetricsAccumulator, RunMetrics, compute_metrics
 from ballscrew_opt.simulation.plant import (
@@ -93,10 +95,7 @@ _TICK_LOCK = threading.Lock()
 SCALAR_MAX_PLANTS = 4
 
 # --- limits of a request (documented in docs/simulation.md) ---------------------------
-#: A request whose estimated compute time exceeds this is refused (unless limit=False).
-MAX_ESTIMATED_SECONDS = 600.0
-#: A request whose estimated memory exceeds this is refused (unless limit=False).
-MAX_ESTIMATED_BYTES = 2 * 2**30
+# The caps (compute, memory, samples) are the cost model's, ballscrew_opt/cost.py.
 #: RK4 is stable on theta'' = -lambda theta' for h lambda < 2.785; a step with
 #: h lambda above this fraction of it for the stiffest plant is refused.
 RK4_STABILITY_LIMIT = 2.5
@@ -115,9 +114,6 @@ COST_PER_CHUNK_SUBSTEP_S = 6.0e-5
 COST_PER_PLANT_SUBSTEP_S = 3.0e-8
 COST_SCALAR_SAMPLE_S = 4.0e-6
 COST_SCALAR_SUBSTEP_S = 6.0e-6
-#: Samples of one run at most, whatever --no-limit says (the sample grid and the
-#: reference tables are held in memory: 24 bytes a sample).
-MAX_SAMPLES = 1e9
 #: Bytes per plant held whatever the chunk (plant parameters, metrics, order).
 BYTES_PER_PLANT = 256
 #: Bytes per plant and sample of a kept history (theta, theta', u twice, s).
@@ -249,10 +245,6 @@ class Estimate:
     n_samples: int
 
 
-def _g(value: float) -> str:
-    return f"{value:.4g}"
-
-
 def estimate(
     n_plants: int, n_samples: int, substeps: int, history_plants: int = 0,
     chunk_plants: int = CHUNK_PLANTS,
@@ -315,54 +307,54 @@ def stiffest_rate_per_s(plants: PlantSet) -> float:
     return float(np.max(np.abs(plants.alpha) / plants.beta))
 
 
-#: Parameter names of the library's messages; the CLI passes its flags instead.
+#: Parameter names of the library's messages; the CLI passes its flags instead. A name
+#: None leaves that input out of the message (report has no --substeps, no --no-limit).
 LIMIT_NAMES = {"n": "n_plants", "horizon": "horizon_s", "substeps": "substeps",
                "sample_time": "controller.sample_time_s", "no_limit": "limit=False"}
 
 
+def _named(value: str, name: str | None) -> str:
+    return f"{value} ({name})" if name else value
+
+
 def check_request(
     n_plants: int, horizon_s: float, sample_time_s: float, substeps: int | None,
-    history_plants: int = 0, names: dict | None = None,
+    history_plants: int = 0, names: dict | None = None, runs: tuple[int, str] | None = None,
 ) -> Estimate:
     """Refuse (SpecError) a request whose estimated time or memory is beyond the caps.
 
     Can run before the plants exist (a million Monte Carlo plants are not drawn
-    to be refused). Caps: MAX_ESTIMATED_SECONDS and MAX_ESTIMATED_BYTES of
+    to be refused). Caps: those of the cost model (:mod:`ballscrew_opt.cost`):
+    at most MAX_SAMPLES samples, MAX_ESTIMATED_SECONDS and MAX_ESTIMATED_BYTES of
     :func:`estimate`.
 
     Parameters
     ----------
     names : dict, optional
         How the message calls the inputs (keys of LIMIT_NAMES); the CLI gives flags.
+    runs : (int, str), optional
+        The same run made this many times one after the other, and what they are
+        (``(4, "2 plans x 2 settings")``): the compute is that many times one run's,
+        the memory one run's.
     """
     names = {**LIMIT_NAMES, **(names or {})}
-    samples = horizon_s / sample_time_s
-    if not (math.isfinite(samples) and samples <= MAX_SAMPLES):
-        raise SpecError(
-            f"{_g(horizon_s)} s ({names['horizon']}) / {_g(sample_time_s)} s "
-            f"({names['sample_time']}) is {_g(samples)} samples, above the cap of "
-            f"{MAX_SAMPLES:.0e}; ask for less"
-        )
+    check_samples(horizon_s, sample_time_s, MAX_SAMPLES, duration_name=names["horizon"],
+                  sample_time_name=names["sample_time"], advice="ask for less")
     # substeps None (chosen from the plants when the run starts): estimated at the
     # default here; the run checks again with the plants' own choice
     substeps = DEFAULT_SUBSTEPS if substeps is None else substeps
     n_samples = SimulationOptions(horizon_s, substeps=substeps).n_samples(sample_time_s)
     est = estimate(n_plants, n_samples, substeps, history_plants)
-    request = (
-        f"{n_plants} plants ({names['n']}) x {_g(horizon_s)} s ({names['horizon']}) / "
-        f"{_g(sample_time_s)} s ({names['sample_time']}) = {n_samples} samples x "
-        f"{substeps} substeps ({names['substeps']})"
-    )
-    if est.seconds > MAX_ESTIMATED_SECONDS:
-        raise SpecError(
-            f"{request}: estimated {_g(est.seconds)} s of compute, above the cap of "
-            f"{MAX_ESTIMATED_SECONDS:g} s; ask for less, or pass {names['no_limit']}"
-        )
-    if est.bytes > MAX_ESTIMATED_BYTES:
-        raise SpecError(
-            f"{request}: estimated {_g(est.bytes / 2**20)} MiB of memory, above the cap of "
-            f"{MAX_ESTIMATED_BYTES / 2**20:g} MiB; ask for less, or pass {names['no_limit']}"
-        )
+    plants = _named(f"{n_plants} plants", names["n"])
+    horizon = _named(f"{_g(horizon_s)} s", names["horizon"])
+    steps = _named(f"{substeps} substeps", names["substeps"])
+    request = (f"{plants} x {horizon} / {_g(sample_time_s)} s ({names['sample_time']}) = "
+               f"{n_samples} samples x {steps}")
+    count = 1
+    if runs is not None:
+        count = runs[0]
+        request += f", {count} runs ({runs[1]})"
+    check_work(est.seconds * count, est.bytes, request, names["no_limit"])
     return est
 
 
@@ -382,7 +374,8 @@ def check_step(plants: PlantSet, sample_time_s: float, substeps: int,
             f"{names['sample_time']} = {_g(sample_time_s)} s / {names['substeps']} = {substeps} "
             f"is an RK4 step of {_g(h)} s, but the stiffest plant's rate alpha/beta "
             f"= {_g(rate)} 1/s needs a step <= {_g(RK4_STABILITY_LIMIT / rate)} s to stay "
-            f"stable; raise {names['substeps']}, or pass {names['no_limit']}"
+            f"stable; raise {names['substeps']}"
+            + (f", or pass {names['no_limit']}" if names["no_limit"] else "")
         )
 
 
@@ -443,6 +436,8 @@ def simulate(
     progress_every: int = 50,
     chunk_plants: int = CHUNK_PLANTS,
     limit: bool = True,
+    start_rad=None,
+    start_rad_s=None,
 ) -> SimulationRun:
     """Simulate in chunks; keep the metrics of every plant and the histories asked for.
 
@@ -462,12 +457,23 @@ def simulate(
         Plants simulated at once (bounds the memory of the buffers).
     limit : bool, default True
         Refuse a request beyond the caps of :func:`check_limits`.
+    start_rad, start_rad_s : array_like, shape (n,) or scalar, optional
+        theta(0) and theta'(0) of each plant in the move's frame (the plan starts at
+        0), rad and rad/s; default 0 (at rest on the plan's start). A move that
+        starts where the last one stopped starts off by that move's final error.
 
     Returns
     -------
     SimulationRun
     """
     n = plants.size
+    start = None
+    if start_rad is not None or start_rad_s is not None:
+        start = tuple(np.ascontiguousarray(np.broadcast_to(
+            np.asarray(0.0 if x is None else x, dtype=float), (n,))) for x in (start_rad,
+                                                                          start_rad_s))
+        if not all(np.all(np.isfinite(x)) for x in start):
+            raise SpecError("`start_rad` and `start_rad_s` must be finite for every plant")
     if history is None:
         hist_index = np.zeros(0, dtype=np.intp)
     elif isinstance(history, str):
@@ -489,7 +495,7 @@ def simulate(
     n_samples = options.n_samples(ts)
     with np.errstate(all="ignore"):  # a diverging run ends as inf/NaN: "never settles"
         sim = _Simulation(controller, plants, options, n_samples, tolerance_rad, hist_index,
-                          progress, progress_every, int(chunk_plants))
+                          progress, progress_every, int(chunk_plants), start)
         sim.run()
     return sim.result()
 
@@ -516,8 +522,12 @@ class _Simulation:
     """One call of :func:`simulate`: tables, chunks, results."""
 
     def __init__(self, controller, plants: PlantSet, options: SimulationOptions,
-                 n_samples: int, tolerance_rad, hist_index, progress, progress_every, chunk):
+                 n_samples: int, tolerance_rad, hist_index, progress, progress_every, chunk,
+                 start=None):
         self.controller, self.plants, self.options = controller, plants, options
+        zero = np.zeros(plants.size)
+        self.start = start
+        self.theta0, self.omega0 = (zero, zero) if start is None else start
         self.n_samples, self.tolerance_rad = n_samples, tolerance_rad
         self.hist_index = hist_index
         self.progress, self.progress_every = progress, max(1, int(progress_every))
@@ -578,7 +588,7 @@ class _Simulation:
         wanted, metrics = self.hist_index, self.metrics
         self.__init__(self.controller, self.plants, self.options, self.n_samples, None,
                       np.arange(1, dtype=np.intp), self.progress, self.progress_every,
-                      self.chunk)
+                      self.chunk, self.start)
         self.run()
         full = self.result().history
         metrics.set_result(compute_metrics(full, metrics.tolerance_rad))
@@ -656,11 +666,12 @@ class _Simulation:
             w2 = 2.0 * math.pi * float(plants.sinusoid_frequency_hz[i])
             phase = float(plants.sinusoid_phase_rad[i])
             rnd = float(plants.random_amplitude[i])
+            opp = float(plants.opposing_amplitude[i])  # d = -opp sgn(u), held
             xi_col = xi_all[:, i].tolist() if xi_all is not None else None
-            th, om = 0.0, 0.0
-            th_list, om_list = [0.0], [0.0]
+            th, om = float(self.theta0[i]), float(self.omega0[i])
+            th_list, om_list = [th], [om]
             ureq_list, uapp_list, s_list = [], [], []
-            prev = 0.0 if enc_step is None else math.floor(0.0 / enc_step) * enc_step
+            prev = 0.0 if enc_step is None else math.floor(th / enc_step) * enc_step
 
             has_sin, has_rnd = amp != 0.0, rnd != 0.0 and xi_col is not None
             for k in range(big_n):
@@ -686,6 +697,8 @@ class _Simulation:
                     d_t = const
                 if d_rnd is not None:
                     d_t = d_t + d_rnd
+                if opp:
+                    d_t = d_t - opp * ((u > 0.0) - (u < 0.0))
                 drive_end = u + d_t
                 for j in range(subs):
                     t0 = t + j * h
@@ -754,6 +767,12 @@ class _Chunk:
         self.phase = pick(p.sinusoid_phase_rad)
         self.rnd = pick(p.random_amplitude)
         self.coulomb = pick(p.coulomb_level)
+        # the opposing adversary: d = -D sgn(u) on each sample's held input (never a
+        # sinusoid or random plant: one kind per plant), set in the held part each sample
+        opp = pick(p.opposing_amplitude)
+        o_pos = np.flatnonzero(opp != 0)
+        self.o_pos = o_pos if o_pos.size else None
+        self.o_amp, self.o_const = -opp[o_pos], self.const[o_pos]
         k = self.key
         self.n_sin = int(np.sum(k <= 1))
         c_idx = np.flatnonzero((k == 1) | (k == 2))
@@ -782,20 +801,21 @@ class _Chunk:
         # (w; measured theta') as one pair
         z = np.zeros((3, n))
         om, th = z[1], z[2]
+        om[:], th[:] = sim.omega0[self.index], sim.theta0[self.index]
         # block buffers: row 0 holds the last instant of the previous block
         th_blk = np.empty((block + 1, n))
-        th_blk[0] = 0.0
+        th_blk[0] = th
         ureq_blk, uapp_blk = np.empty((block, n)), np.empty((block, n))
         om_blk = np.empty((block + 1, n)) if keep_hist else None
         s_blk = np.empty((block, n)) if keep_hist else None
         if keep_hist:
-            om_blk[0] = 0.0
+            om_blk[0] = om
         acc = sim.metrics.chunk(self.index) if sim.metrics is not None else None
         if acc is not None:
             acc.add_theta(th_blk[:1])
         if keep_hist:
-            sim.h_theta[0, self.hist_dest] = 0.0
-            sim.h_omega[0, self.hist_dest] = 0.0
+            sim.h_theta[0, self.hist_dest] = th[self.hist_cols]
+            sim.h_omega[0, self.hist_dest] = om[self.hist_cols]
         # drives u + d_time at the RK4 nodes: one row per node when sinusoid plants
         # need their own node values, else one row for every node
         ns = self.n_sin
@@ -855,7 +875,7 @@ class _Chunk:
             enc_step = 2.0 * math.pi / opts.encoder_counts_per_rev
             meas_th = np.empty(n)
             wv = np.empty((2, n))  # (w; measured theta')
-            prev = np.floor(np.zeros(n) / enc_step) * enc_step
+            prev = np.floor(th / enc_step) * enc_step
         dac_step = None
         if opts.dac_bits is not None:
             dac_step = (c.u_max - c.u_min) / (2.0 ** opts.dac_bits - 1.0)
@@ -869,6 +889,7 @@ class _Chunk:
         progress = sim.progress is not None
         last_tick = 0
         u_min = c.u_min
+        o_pos, o_amp, o_const = self.o_pos, self.o_amp, self.o_const
 
         for k0 in range(0, big_n, block):
             m = min(block, big_n - k0)
@@ -926,6 +947,8 @@ class _Chunk:
                     mul(r_rnd, xi, r_tmp)
                     add(r_const, r_tmp, r_tmp)
                     tpb[r_pos] = r_tmp
+                if o_pos is not None:
+                    tpb[o_pos] = o_const + o_amp * np.sign(u_app[o_pos])
                 # drive = u + d(t) at the nodes (d's time part only)
                 if ns:
                     add(u_app[ns:], tpb[ns:], drive[:, ns:])

@@ -31,6 +31,7 @@ import numpy as np
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.identification.bounds import (
     SIGN_VELOCITY_MIN_RAD_S,
+    START_ANYWHERE,
     START_ON_EDGE,
     Polygon,
     identify,
@@ -66,37 +67,72 @@ def robust_t_f_s(problem: Problem, box, margin: float, direction: float = 1.0) -
     return solve_exact(box_problem(problem, box, direction), margin).require().t_f_s
 
 
-def robust_times_s(problem: Problem, boxes, margin: float, direction: float = 1.0
-                   ) -> np.ndarray:
-    """t_f of the exact robust plan on each box, s, shape (n,), in one batched solve.
+def robust_moves(problem: Problem, boxes, margin, direction: float = 1.0):
+    """The exact robust move on each box in one batched solve (``PiecewiseMoveTimes``).
 
-    The batch of :func:`robust_t_f_s` (``planning.exact.move_times`` on the boxes as
-    PlantArrays, the problem's D, load, limits, curve and velocity limit, the margin
-    applied as :meth:`Envelope.from_problem` applies it); inf where a box has no plan.
+    ``planning.exact.move_times`` on the boxes as PlantArrays, with the problem's D,
+    load, limits, curve and velocity limit, the plan margin applied as
+    :meth:`Envelope.from_problem` applies it (to the limits and the curve's points).
 
     Parameters
     ----------
     boxes : array_like, shape (n, 4) or (n, 6)
         (beta_min, beta_max, alpha_min, alpha_max[, coulomb_min, coulomb_max]); with 4
         columns the problem's friction interval.
+    margin : float or array_like, shape (n,)
+        Plan margin eta of each box, input units.
+    direction : float
+        +1 the problem's move, -1 back.
     """
     from ballscrew_opt.envelope import Envelope
     from ballscrew_opt.planning.exact import move_times
     from ballscrew_opt.spec import PlantArrays
 
     b = np.atleast_2d(np.asarray(boxes, dtype=float))
+    n = b.shape[0]
+    eta = np.broadcast_to(np.asarray(margin, dtype=float), (n,))
     # the problem's box (D, friction, load) with each row's beta, alpha (and friction)
     columns = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
     box = dataclasses.replace(PlantArrays.from_box(problem.plant),
                               **{k: b[:, j] for j, k in enumerate(columns[:b.shape[1]])})
-    env = Envelope.from_problem(problem, margin)
-    curve = env.curve
-    n = b.shape[0]
-    times = move_times(box, np.full(n, direction * problem.move.distance_rad), env.u_low,
-                       env.u_high, problem.limits.velocity_max_rad_s,
-                       None if curve is None else np.asarray(curve.speeds_rad_s),
-                       None if curve is None else np.asarray(curve.limits))
-    return np.asarray(times.t_f_s, dtype=float)
+    curve = Envelope.from_problem(problem, 0.0).curve  # eta is subtracted below, per row
+    return move_times(box, np.full(n, direction * problem.move.distance_rad),
+                      problem.input.u_min + eta, problem.input.u_max - eta,
+                      problem.limits.velocity_max_rad_s,
+                      None if curve is None else np.asarray(curve.speeds_rad_s),
+                      None if curve is None else np.asarray(curve.limits)[None, :] - eta[:, None])
+
+
+def robust_times_s(problem: Problem, boxes, margin, direction: float = 1.0) -> np.ndarray:
+    """t_f of the exact robust plan on each box, s, shape (n,) (inf: no plan).
+
+    The batch of :func:`robust_t_f_s`: :func:`robust_moves`' times.
+    """
+    return np.asarray(robust_moves(problem, boxes, margin, direction).t_f_s, dtype=float)
+
+
+def robust_plans(problem: Problem, boxes, margin, direction: float = 1.0) -> list:
+    """The exact robust plan on each box (None where the margin leaves none), batched.
+
+    One :func:`robust_moves` solve for the distinct (box, margin) rows; equal rows
+    share one Trajectory (the controller computes each plan's forcing once).
+
+    Returns
+    -------
+    list of PiecewiseBangBangTrajectory or None, length n
+    """
+    from ballscrew_opt.planning.exact import PiecewiseBangBangTrajectory
+
+    b = np.atleast_2d(np.asarray(boxes, dtype=float))
+    eta = np.broadcast_to(np.asarray(margin, dtype=float), (b.shape[0],))
+    rows, back = np.unique(np.column_stack([b, eta]), axis=0, return_inverse=True)
+    moves = robust_moves(problem, rows[:, :-1], rows[:, -1], direction)
+    r = abs(problem.move.distance_rad)
+    plans = []
+    for j in range(rows.shape[0]):
+        mv = moves.move(j, r)
+        plans.append(None if mv is None else PiecewiseBangBangTrajectory(mv, direction))
+    return [plans[j] for j in np.ravel(back)]
 
 
 def own_optimum_s(problem: Problem, beta: float, alpha: float, margin: float,
@@ -154,9 +190,11 @@ class AdaptResult:
     within_limits : ndarray of bool
         Every request of the move lay in [u_min, u_max].
     plan_margin : ndarray, optional
-        The plan margin each move ran with (raised by the certificate), input units.
-    certified : ndarray of bool, optional
-        The move's plan was certified (None: no certificate was asked).
+        The plan margin each move ran with (raised by the pre-move check), input units.
+    checked : ndarray of bool, optional
+        The move's plan passed its pre-move check (:func:`check_plans`; None: no check
+        was asked). A check is a finite sample of the box, measured by
+        :func:`audit_plans`, not a proof.
     gain_floor : ndarray, shape (K,), optional
         The floor of the law's switching gain on each move (the controller's ``gain_floor``).
     sample_average : bool
@@ -173,6 +211,9 @@ class AdaptResult:
         The settling band (``SettlingBand.to_dict()``: rad, m, counts, source).
     substeps : int, optional
         RK4 steps per sample of every simulation of the run.
+    start_rad : ndarray, shape (K, n), optional
+        Where each move started in its frame as the controller knew it (the encoder's
+        count of the last move's end, its lower edge), rad; the check ran from there.
     """
 
     planned_t_f_s: np.ndarray
@@ -192,7 +233,7 @@ class AdaptResult:
     prior: tuple[float, float, float, float]
     setting_source: str = "problem"
     plan_margin: np.ndarray | None = None
-    certified: np.ndarray | None = None
+    checked: np.ndarray | None = None
     gain_floor: np.ndarray | None = None
     sample_average: bool = False
     coulomb_boxes: np.ndarray | None = None
@@ -200,6 +241,7 @@ class AdaptResult:
     friction: str | None = None
     band: dict | None = None
     substeps: int | None = None
+    start_rad: np.ndarray | None = None
 
     @property
     def n_moves(self) -> int:
@@ -223,7 +265,7 @@ class AdaptResult:
                 "within_limits": bool(self.within_limits[k, i]),
                 "plan_margin": None if self.plan_margin is None
                 else float(self.plan_margin[k, i]),
-                "certified": None if self.certified is None else bool(self.certified[k, i]),
+                "checked": None if self.checked is None else bool(self.checked[k, i]),
                 "true_plant_inside": bool(self.true_plant_inside[k, i]),
                 "log_consistent": bool(self.consistent[k, i]),
                 "box": self._box_dict(k, i),
@@ -264,8 +306,8 @@ class AdaptResult:
             "moves_outside_limits": int(np.sum(~self.within_limits)),
             "worst_late_s": float(np.nanmax(settle - planned)) if np.isfinite(settle).any()
             else math.nan,
-            "uncertified_moves": None if self.certified is None
-            else int(np.sum(~self.certified)),
+            "unchecked_moves": None if self.checked is None
+            else int(np.sum(~self.checked)),
             "max_abs_input": float(np.max(self.max_abs_input)),
             "inconsistent_logs": int(np.sum(~self.consistent)),
             "mean_planned_t_f_s": np.mean(planned, axis=1).tolist(),
@@ -288,7 +330,7 @@ class AdaptResult:
                         else self.gain_floor.tolist(),
                         "sample_average": self.sample_average,
                         "friction": self.friction,
-                        "certified_plans": self.certified is not None},
+                        "checked_plans": self.checked is not None},
             "prior_box": dict(zip(BOX_KEYS, self.prior, strict=True)) | (
                 {} if self.coulomb_boxes is None else dict(zip(
                     ("coulomb_min", "coulomb_max"), self.coulomb_boxes[0, 0].tolist(),
@@ -329,22 +371,113 @@ class AdaptResult:
         }
 
 
-#: Disturbance cases of the certificate: those of ``tune``'s vertex set.
-def _certificate_cases():
+#: Disturbance cases of the check before each move: those of ``tune``'s vertex set
+#: (none, +-D, a 5 Hz sinusoid, random, Coulomb) and the ``opposing`` adversary
+#: d = -D sgn(u), which flips with the input at the plan's switch.
+def _check_cases():
     from ballscrew_opt.simulation.plant import VERTEX_CASES
 
-    return [(kind, sign) for _, kind, sign in VERTEX_CASES]
+    return [(kind, sign) for _, kind, sign in VERTEX_CASES] + [("opposing", 1.0)]
 
 
-#: Certificate search: at most this many raises of a plant's plan margin per move;
-#: each raise adds the measured excess over the limit divided by CERT_SLOPE (the
-#: largest request falls by about 0.9-1.3 V per volt of margin with the averaged
+#: Disturbance classes of the dense audit (:func:`audit_plans`).
+AUDIT_CASES = (("constant", 1.0), ("constant", -1.0), ("sinusoid", 1.0), ("random", 1.0),
+               ("opposing", 1.0))
+
+#: Check search: at most this many raises of a plant's plan margin per move;
+#: each raise adds the measured excess over the guarded limit divided by CERT_SLOPE
+#: (the largest request falls by about 0.9-1.3 V per volt of margin with the averaged
 #: feedforward, measured on the rig) plus CERT_STEP_MIN.
 CERT_ROUNDS = 8
 CERT_SLOPE = 0.8
 CERT_STEP_MIN = 0.01
-#: Raise when a certificate plant does not settle (input units).
+#: Raise when a check plant does not settle in time (input units).
 CERT_STEP_SETTLE = 0.05
+#: The check's input guard: its plants may ask at most (1 - CERT_INPUT_GUARD) of
+#: min(u_max, -u_min). The plants of a box between the checked ones asked up to
+#: 0.034 % more than the checked ones (rig, 50 Monte Carlo boxes, 200 plants each, at
+#: a limit met exactly by the checked plants); 0.2 % covers that six times over.
+CERT_INPUT_GUARD = 2e-3
+#: The band time: a plan's plants must settle within this many time constants 1/c of
+#: the sliding surface after the planned end (on s = 0 the error decays as exp(-c t),
+#: so a plant that arrives with an error of e times the band is inside it 1/c later).
+#: The check asks it of its plants, the audit of every plant it draws. Measured on 20
+#: Monte Carlo boxes x 1000 interior plants (benchmarks/check_audit.py, the
+#: paper's setting, c = 7.38, 1/c = 136 ms): the latest settled 130 ms after the plan
+#: on the rig, 1.8 ms before it on the dry-friction problem.
+BAND_TIME_CONSTANTS = 1.0
+
+
+def band_time_s(setting: Setting) -> float:
+    """How long after the planned end a checked plan's plants may settle, s."""
+    return BAND_TIME_CONSTANTS / float(setting.c_per_s)
+
+
+def _unit_points_check(problem: Problem) -> np.ndarray:
+    """Where in its box the check puts its plants, as fractions of each interval.
+
+    Columns (beta, alpha, f_c, L): the 4 (beta, alpha) corners x both ends of the dry
+    friction and of the load intervals that are there, and the box's centre.
+    """
+    pb = problem.plant
+    ends_f = (0.0, 1.0) if pb.has_coulomb else (0.0,)
+    ends_l = (0.0, 1.0) if pb.has_constant_load else (0.0,)
+    corners = [(b, a, f, l) for b in (0.0, 1.0) for a in (0.0, 1.0)
+               for f in ends_f for l in ends_l]
+    return np.array(corners + [(0.5, 0.5, 0.5, 0.5)])
+
+
+def box_test_plants(problem: Problem, boxes, unit_points, cases, *, separate: bool,
+                    seed: int = 0):
+    """Plants inside each box at ``unit_points`` x ``cases``, box by box.
+
+    Parameters
+    ----------
+    problem : Problem
+        D (the cases' level), the friction interval (when ``separate`` is False) and
+        the load interval.
+    boxes : sequence of 4- or 6-tuples, length n
+    unit_points : ndarray, shape (P, 4) or (n, P, 4)
+        Fractions of (beta, alpha, f_c, L) across each box's intervals (f_c: the box's
+        own when ``separate``, else the problem's).
+    cases : sequence of (kind, sign)
+        Disturbance kind and sign of its level D.
+    separate : bool
+        Boxes carry their own f_c interval (6 values).
+    seed : int
+
+    Returns
+    -------
+    plants : PlantSet, n P len(cases) plants (box 0's first)
+    owner : ndarray of int, shape (n P len(cases),)
+        The box of each plant.
+    """
+    from ballscrew_opt.simulation.plant import make_plants
+
+    pb = problem.plant
+    bx = np.asarray(boxes, dtype=float).reshape(len(boxes), -1)
+    n = bx.shape[0]
+    u = np.broadcast_to(np.asarray(unit_points, dtype=float), (n,) + np.shape(unit_points)[-2:])
+    m = u.shape[1] * len(cases)
+    owner = np.repeat(np.arange(n), m)
+
+    def across(lo, hi, frac):
+        return (lo[:, None] + frac * (hi - lo)[:, None]).repeat(len(cases), axis=1).ravel()
+
+    beta = across(bx[:, 0], bx[:, 1], u[..., 0])
+    alpha = across(bx[:, 2], bx[:, 3], u[..., 1])
+    f_lo = bx[:, 4] if separate else np.full(n, pb.coulomb_min)
+    f_hi = bx[:, 5] if separate else np.full(n, pb.coulomb_max)
+    friction = across(f_lo, f_hi, u[..., 2])
+    load = across(np.full(n, pb.constant_load_min), np.full(n, pb.constant_load_max),
+                  u[..., 3])
+    kinds = [kind for kind, _ in cases] * (n * u.shape[1])
+    levels = [sign * pb.disturbance_max for _, sign in cases] * (n * u.shape[1])
+    count = owner.size
+    plants = make_plants(beta, alpha, kinds, levels, [5.0] * count, [0.0] * count, seed=seed,
+                         friction=friction if pb.has_coulomb else None,
+                         constant_load=load if pb.has_constant_load else None)
+    return plants, owner
 
 
 def zoh_reaching_floor(problem: Problem, c_per_s: float) -> float:
@@ -365,27 +498,27 @@ def zoh_reaching_floor(problem: Problem, c_per_s: float) -> float:
 
 
 @dataclass(frozen=True)
-class Certificate:
-    """Plans of one move, each certified on its box's vertex x disturbance plants.
+class PlanCheck:
+    """Plans of one move, each checked on plants of its box x disturbance cases.
 
     Attributes (arrays of shape (n,))
     ----------
     plans : list of Trajectory
     plan_margin : ndarray
-        The margin each plan was certified with, input units.
-    certified : ndarray of bool
-        Every certificate plant of the box (4 vertices x the vertex disturbance
+        The margin each plan was checked with, input units.
+    checked : ndarray of bool
+        Every check plant of the box (:func:`_unit_points_check` x the
         cases, with the box's estimates in the law) requested inputs within
         [u_min, u_max] and settled within the horizon.
     max_abs_input : ndarray
-        Largest |u| requested by the certificate plants of the accepted plan.
+        Largest |u| requested by the check plants of the accepted plan.
     rounds : int
         Batched simulations run (one per raise).
     """
 
     plans: list
     plan_margin: np.ndarray
-    certified: np.ndarray
+    checked: np.ndarray
     max_abs_input: np.ndarray
     rounds: int
 
@@ -418,7 +551,7 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     SIGN_VELOCITY_MIN_RAD_S (1 rad/s: a real friction, Stribeck or a reversal
     within the sample, and the simulator's f_c tanh(theta'/0.1 rad/s) are smaller
     there than f_c; compensating c_hat down to theta' = 0 pushed the +-D plants of
-    a narrow f_c box along the band: 4 of 48 certificate plants never settled).
+    a narrow f_c box along the band: 4 of 48 check plants never settled).
 
     Parameters
     ----------
@@ -458,37 +591,31 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     )
 
 
-#: The name the certificate and the tests use.
+#: The name the check and the tests use.
 _box_law = box_controller
 
 
-def _plan(problem, box, direction, margin):
-    """The exact robust plan on ``box``, or None when the margin leaves no plan."""
-    from ballscrew_opt.errors import InfeasibleError
-    from ballscrew_opt.planning.exact import solve_exact
-
-    try:
-        return solve_exact(box_problem(problem, box, direction), float(margin)).require() \
-            .trajectory
-    except InfeasibleError:
-        return None
-
-
-def certify_plans(
+def check_plans(
     problem: Problem, boxes, direction: float, setting: Setting, floor: float,
     options: SimulationOptions, tolerance_rad: float, *, sample_average: bool = True,
-    seed: int = 0, rounds: int = CERT_ROUNDS, limit: bool = True,
-) -> Certificate:
-    """Plan each box's move and raise its plan margin until the plan is certified.
+    seed: int = 0, rounds: int = CERT_ROUNDS, start_rad=None, limit: bool = True,
+) -> PlanCheck:
+    """Plan each box's move and raise its plan margin until the plan passes its check.
 
-    The certificate of a plan: its box's 4 vertices x the disturbance cases of
-    ``tune``'s vertex set (none, +-D, a 5 Hz sinusoid, random, Coulomb), each run
-    in closed loop with the law on that box (one :func:`simulate` batch for all
-    boxes still searching), request inputs within [u_min, u_max] and settle
-    within the horizon. A failing plan's margin is raised by its excess over
-    the limit / CERT_SLOPE + CERT_STEP_MIN (CERT_STEP_SETTLE when it only failed
-    to settle), at most ``rounds`` times; a plan never certified is returned
-    with ``certified`` False (the caller decides what to run instead).
+    The check of a plan: plants of its box (:func:`_unit_points_check`: the 4
+    (beta, alpha) corners at both ends of the dry-friction and load intervals, and the
+    centre) x the disturbance cases of ``tune``'s vertex set and the ``opposing``
+    adversary (:func:`_check_cases`), each run in closed loop with the law on
+    that box (one :func:`simulate` batch for all boxes still searching), must request
+    at most (1 - CERT_INPUT_GUARD) min(u_max, -u_min) and settle by the planned end
+    plus the band time (:func:`band_time_s`, 1/c).
+    A failing plan's margin is raised by its excess over that guarded limit /
+    CERT_SLOPE + CERT_STEP_MIN (CERT_STEP_SETTLE when it only settled late), at most
+    ``rounds`` times; a plan that never passes is returned with ``checked`` False
+    (the caller decides what to run): the first of its plans that stayed within the
+    input guard if there was one (it failed only by settling late, which a larger
+    margin does not mend), else the last. The check is a finite sample of the
+    box, not a proof: :func:`audit_plans` measures how well it stands for the rest.
 
     Parameters
     ----------
@@ -497,9 +624,8 @@ def certify_plans(
         (beta_min, beta_max, alpha_min, alpha_max) of each plant's box, or with
         (coulomb_min, coulomb_max) after them: the plans and the law then carry
         that friction interval (compensated, d_law = D); with 4 values on a
-        problem with dry friction the friction is counted in d (D + coulomb_max).
-        Either way, on a problem with dry friction each vertex plant runs with
-        f_c at both ends of its interval (8 vertices x the cases).
+        problem with dry friction the friction is counted in d (D + coulomb_max)
+        and the check's plants take the problem's friction interval.
     direction : float
         +1 forward, -1 back.
     setting : Setting
@@ -511,88 +637,90 @@ def certify_plans(
         Horizon, substeps and quantisation of the move.
     tolerance_rad : float
         Settling band, rad.
+    start_rad : array_like, shape (n,), optional
+        Where each box's move starts in its frame (the plan starts at 0), as the
+        controller knows it (the encoder's reading): the check's plants start there,
+        at rest. Default 0.
     limit : bool, default True
         Refuse a batch beyond the request caps (:func:`adapt` checks the largest
-        itself, naming its parameters, and passes False).
+        before its first move, naming its parameters, and passes False).
 
     Returns
     -------
-    Certificate
+    PlanCheck
     """
     from ballscrew_opt.identification.log import identification_bound
-    from ballscrew_opt.simulation.plant import make_plants
 
     boxes = [tuple(float(v) for v in b) for b in boxes]
+    starts = [0.0] * len(boxes) if start_rad is None else [float(x) for x in start_rad]
+    keys = list(zip(boxes, starts, strict=True))
+    distinct = sorted(set(keys))
+    if len(distinct) < len(boxes):  # equal boxes (the prior on move 1) checked once
+        one = check_plans(problem, [b for b, _ in distinct], direction, setting, floor,
+                          options, tolerance_rad, sample_average=sample_average, seed=seed,
+                          rounds=rounds, start_rad=[x for _, x in distinct], limit=limit)
+        where = {key: j for j, key in enumerate(distinct)}
+        at = [where[key] for key in keys]
+        return PlanCheck([one.plans[j] for j in at], one.plan_margin[at], one.checked[at],
+                         one.max_abs_input[at], one.rounds)
     n = len(boxes)
     ts = problem.controller.sample_time_s
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
     u_lim = min(problem.input.u_max, -problem.input.u_min)
+    u_guarded = (1.0 - CERT_INPUT_GUARD) * u_lim
     separate = len(boxes[0]) == 6 if boxes else False
     d_law = problem.plant.disturbance_max if separate else identification_bound(problem)
-    cases = _certificate_cases()
-    pb = problem.plant
-
-    def ends(box):  # the f_c values each vertex runs with
-        if not pb.has_coulomb:
-            return (0.0,)
-        lo, hi = (box[4], box[5]) if separate else (pb.coulomb_min, pb.coulomb_max)
-        return (lo,) if lo == hi else (lo, hi)
-
-    per_box = [4 * len(cases) * len(ends(b)) for b in boxes]
-    level = problem.plant.disturbance_max
+    cases = _check_cases()
+    points = _unit_points_check(problem)
     margin = np.full(n, float(setting.plan_margin))
     used = margin.copy()  # the margin of the plan kept in plans[i]
     plans: list = [None] * n
-    certified = np.zeros(n, dtype=bool)
+    checked = np.zeros(n, dtype=bool)
     worst = np.full(n, np.nan)
     pending = np.arange(n)
     cache: dict[tuple, Trajectory | None] = {}
+    within: dict[int, tuple] = {}
     done_rounds = 0
     for _ in range(int(rounds)):
         todo = []
-        for i in pending:
-            key = (boxes[i], round(float(margin[i]), 12))
-            if key not in cache:
-                cache[key] = _plan(problem, boxes[i], direction, margin[i])
+        keys = [(boxes[i], round(float(margin[i]), 12)) for i in pending]
+        new = sorted(set(k for k in keys if k not in cache))
+        if new:  # the boxes still searching, planned in one batched solve
+            for key, plan in zip(new, robust_plans(problem, [k[0] for k in new],
+                                                   [k[1] for k in new], direction),
+                                 strict=True):
+                cache[key] = plan
+        for i, key in zip(pending, keys, strict=True):
             if cache[key] is not None:
                 plans[i] = cache[key]
                 used[i] = margin[i]
                 todo.append(int(i))
         if not todo:
             break
-        beta, alpha, kinds, levels, test_plans, test_boxes = [], [], [], [], [], []
-        friction = []
-        for i in todo:
-            b0, b1, a0, a1 = boxes[i][:4]
-            for b, a in ((b0, a0), (b0, a1), (b1, a0), (b1, a1)):
-                for f_c in ends(boxes[i]):
-                    for kind, sign in cases:
-                        beta.append(b)
-                        alpha.append(a)
-                        kinds.append(kind)
-                        levels.append(sign * level)
-                        friction.append(f_c)
-                        test_plans.append(plans[i])
-                        test_boxes.append(boxes[i])
-        m = len(beta)
-        test = make_plants(beta, alpha, kinds, levels, [5.0] * m, [0.0] * m, seed=seed,
-                           friction=friction if pb.has_coulomb else None)
-        law = _box_law(problem, test_plans, test_boxes, setting, floor, t_grid, sample_average,
-                       d_law)
+        test, owner = box_test_plants(problem, [boxes[i] for i in todo], points, cases,
+                                      separate=separate, seed=seed)
+        owner_box = np.asarray(todo)[owner]
+        test_plans = [plans[i] for i in owner_box]
+        law = _box_law(problem, test_plans, [boxes[i] for i in owner_box], setting, floor,
+                       t_grid, sample_average, d_law)
         metrics = simulate(law, test, options, tolerance_rad=tolerance_rad,
-                           limit=limit).metrics
+                           start_rad=np.asarray(starts)[owner_box], limit=limit).metrics
         done_rounds += 1
-        split = np.cumsum([per_box[i] for i in todo])[:-1]
-        u_max = np.array([x.max() for x in np.split(metrics.max_abs_u_requested, split)])
-        settled = np.array([np.isfinite(x).all()
-                            for x in np.split(metrics.settling_time_s, split)])
+        deadline = np.array([p.duration_s for p in test_plans])
+        on_time = metrics.settling_time_s <= deadline + band_time_s(setting)  # NaN (never): False
+        u_max = np.full(len(todo), -np.inf)
+        np.maximum.at(u_max, owner, metrics.max_abs_u_requested)
+        late = np.zeros(len(todo), dtype=bool)
+        np.logical_or.at(late, owner, ~on_time)
         nxt = []
         for j, i in enumerate(todo):
             worst[i] = u_max[j]
-            excess = u_max[j] - u_lim
-            if excess <= 0 and settled[j]:
-                certified[i] = True
+            excess = u_max[j] - u_guarded
+            if excess <= 0 and not late[j]:
+                checked[i] = True
                 continue
+            if excess <= 0 and i not in within:  # the first plan within the input guard
+                within[i] = (plans[i], float(margin[i]), float(u_max[j]))
             margin[i] += (excess / CERT_SLOPE + CERT_STEP_MIN) if excess > 0 else \
                 CERT_STEP_SETTLE
             nxt.append(i)
@@ -604,7 +732,176 @@ def certify_plans(
 
         raise InfeasibleError("no robust plan on an identified box with plan margin "
                               f"{setting.plan_margin:g}")
-    return Certificate(plans, used, certified, worst, done_rounds)
+    # a plan that only ever failed by settling late (raising the margin cannot speed up
+    # the error's decay at rate c): the first one within the input guard is run
+    for i, (plan, eta, u_worst) in within.items():
+        if not checked[i]:
+            plans[i], used[i], worst[i] = plan, eta, u_worst
+    return PlanCheck(plans, used, checked, worst, done_rounds)
+
+
+@dataclass(frozen=True)
+class Audit:
+    """Closed-loop runs of plants drawn inside each box on its plan (:func:`audit_plans`).
+
+    Attributes (arrays of shape (n,), one entry per box, unless said)
+    ----------
+    plants : int
+        Plants run per box (points x disturbance classes).
+    max_abs_input : ndarray
+        Largest |u| requested by a plant of the box, input units.
+    latest_settling_s : ndarray
+        Latest settling time of a plant of the box minus the planned end, s (inf:
+        one never settled).
+    over_limit, late : ndarray of int
+        Plants of each box that asked more than min(u_max, -u_min), and that settled
+        later than :func:`band_time_s` after the planned end (or never).
+    """
+
+    plants: int
+    max_abs_input: np.ndarray
+    latest_settling_s: np.ndarray
+    over_limit: np.ndarray
+    late: np.ndarray
+
+    @property
+    def violations(self) -> int:
+        return int(np.sum(self.over_limit) + np.sum(self.late))
+
+
+def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
+                options: SimulationOptions, tolerance_rad: float, *, n_points: int = 200,
+                sample_average: bool = True, seed: int = 0, cases=AUDIT_CASES,
+                start_rad=None) -> Audit:
+    """Run ``n_points`` plants drawn uniformly inside each box x ``cases`` on its plan.
+
+    What the check of :func:`check_plans` stands for, measured: each plant has
+    (beta, alpha) and, where there are intervals, f_c and the load drawn uniformly in
+    its box; the law is that box's (as the move runs it); sinusoids have a frequency
+    drawn in MONTE_CARLO_FREQUENCY_BAND_HZ and a random phase. One batched simulation.
+
+    Parameters
+    ----------
+    problem : Problem
+    boxes : sequence of 4- or 6-tuples, length n
+    plans : list of Trajectory, length n
+        The plan each box runs (e.g. :attr:`PlanCheck.plans`).
+    setting, floor, options, tolerance_rad, sample_average
+        As :func:`check_plans`.
+    n_points : int
+        Points per box (each run with every case).
+    cases : sequence of (kind, sign)
+        Default AUDIT_CASES: +-D, sinusoid, random, opposing, all at level D.
+    start_rad : array_like, shape (n,), optional
+        Where each box's move starts (its plants start there at rest), rad; default 0.
+
+    Returns
+    -------
+    Audit
+    """
+    import dataclasses as _dc
+
+    from ballscrew_opt.identification.log import identification_bound
+    from ballscrew_opt.simulation.plant import MONTE_CARLO_FREQUENCY_BAND_HZ
+
+    boxes = [tuple(float(v) for v in b) for b in boxes]
+    n = len(boxes)
+    separate = len(boxes[0]) == 6
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(0.0, 1.0, (n, int(n_points), 4))
+    test, owner = box_test_plants(problem, boxes, points, list(cases), separate=separate,
+                                  seed=seed + 1)
+    sinus = test.sinusoid_amplitude != 0
+    test = _dc.replace(
+        test, sinusoid_frequency_hz=np.where(
+            sinus, rng.uniform(*MONTE_CARLO_FREQUENCY_BAND_HZ, test.size), 0.0),
+        sinusoid_phase_rad=rng.uniform(0.0, 2.0 * math.pi, test.size))
+    ts = problem.controller.sample_time_s
+    t_grid = np.arange(options.n_samples(ts) + 1) * ts
+    d_law = problem.plant.disturbance_max if separate else identification_bound(problem)
+    test_plans = [plans[i] for i in owner]
+    law = _box_law(problem, test_plans, [boxes[i] for i in owner], setting, floor, t_grid,
+                   sample_average, d_law)
+    start = np.zeros(n) if start_rad is None else np.asarray(start_rad, dtype=float)
+    metrics = simulate(law, test, options, tolerance_rad=tolerance_rad,
+                       start_rad=start[owner]).metrics
+    u_lim = min(problem.input.u_max, -problem.input.u_min)
+    planned = np.array([p.duration_s for p in test_plans])
+    late_s = np.where(np.isfinite(metrics.settling_time_s),
+                      metrics.settling_time_s - planned, np.inf)
+    u_max = np.full(n, -np.inf)
+    np.maximum.at(u_max, owner, metrics.max_abs_u_requested)
+    latest = np.full(n, -np.inf)
+    np.maximum.at(latest, owner, late_s)
+    over = np.bincount(owner, metrics.max_abs_u_requested > u_lim, minlength=n).astype(int)
+    late = np.bincount(owner, late_s > band_time_s(setting), minlength=n).astype(int)
+    return Audit(int(n_points) * len(cases), u_max, latest, over, late)
+
+
+def audit_adapt(problem: Problem, result: AdaptResult, *, n_points: int = 200,
+                seed: int = 0) -> list[Audit]:
+    """:func:`audit_plans` on every move of an :func:`adapt` run, as it ran.
+
+    Each move's boxes are re-planned with the margins the run used (the same exact
+    plans) and run with ``n_points`` interior plants per box x AUDIT_CASES, under the
+    run's setting, gain floor, horizon and substeps. Returns one Audit per move (move
+    1's boxes are the prior).
+    """
+    options = SimulationOptions(result.horizon_s, substeps=result.substeps)
+    audits = []
+    for k in range(result.n_moves):
+        direction = 1.0 if k % 2 == 0 else -1.0
+        boxes = result.boxes[k]
+        if result.friction == "separate":
+            boxes = np.concatenate([boxes, result.coulomb_boxes[k]], axis=1)
+        boxes = [tuple(b) for b in boxes]
+        plans = robust_plans(problem, boxes, result.plan_margin[k], direction)
+        floor = 0.0 if result.gain_floor is None else float(result.gain_floor[k])
+        audits.append(audit_plans(problem, boxes, plans, result.setting, floor, options,
+                                  result.tolerance_rad, n_points=n_points,
+                                  sample_average=result.sample_average, seed=seed + 17 * k,
+                                  start_rad=None if result.start_rad is None
+                                  else result.start_rad[k]))
+    return audits
+
+
+def check_adapt_request(problem: Problem, moves: int, n_plants: int, *,
+                        horizon_s: float | None = None, substeps: int | None = None,
+                        quantise: bool = False, limit: bool = True,
+                        limit_names: dict | None = None) -> None:
+    """Refuse an :func:`adapt` request before its plants are drawn or a setting is tuned.
+
+    ``quantise`` without encoder or D/A, then the K moves of ``n_plants`` plants with
+    their histories through the studies' one pre-run check
+    (:func:`ballscrew_opt.studies.simulate.check_run`; the sample count whatever
+    ``limit`` says), over ``horizon_s`` or, when it is defaulted, the shortest default
+    (:data:`ballscrew_opt.studies.tune.DEFAULT_HORIZON_S`). :func:`adapt` checks
+    again with its own horizon and substeps and the pre-move check's plants.
+
+    Parameters
+    ----------
+    problem : Problem
+    moves : int
+        K.
+    n_plants : int
+        Plants of the set (nominal 1, vertices 24, Monte Carlo n).
+    horizon_s : float, optional
+        s; None: the default (max(1.5 s, 3 t_f)).
+    substeps : int, optional
+        None: estimated at the default.
+    quantise, limit, limit_names
+        As :func:`adapt`.
+    """
+    from ballscrew_opt.studies.simulate import check_quantise, check_run, limit_names_of
+    from ballscrew_opt.studies.tune import DEFAULT_HORIZON_S
+
+    names = limit_names_of(limit_names)
+    check_quantise(problem, quantise, names)
+    if horizon_s is None:
+        horizon_s = DEFAULT_HORIZON_S
+        names["horizon"] = f"the default {names['horizon']}, at least {DEFAULT_HORIZON_S:g} s"
+    check_run(n_plants, horizon_s, problem.controller.sample_time_s, substeps, n_plants, names,
+              runs=(int(moves), names["moves"]), limit=limit)
 
 
 def adapt(
@@ -625,6 +922,7 @@ def adapt(
     certify: bool = True,
     reaching_floor: bool = True,
     separate_friction: bool = True,
+    consecutive: bool = True,
     limit: bool = True,
     limit_names: dict | None = None,
 ) -> AdaptResult:
@@ -665,8 +963,8 @@ def adapt(
         sample, so a switch of the plan inside a sample no longer leaves a
         velocity error (docs/adaptive.md; False: the stock eq (4)).
     certify : bool, default True
-        Before each move, raise each plan's margin until :func:`certify_plans`
-        certifies it on its box's vertex x disturbance plants.
+        Before each move, raise each plan's margin until it passes :func:`check_plans`
+        on plants of its box x disturbance cases.
     reaching_floor : bool, default True
         Keep the switching gain's model-error part at least :func:`zoh_reaching_floor`
         (the controller's ``gain_floor``) on every move.
@@ -677,12 +975,21 @@ def adapt(
         the friction in d (|d| <= D + coulomb_max) for the identifier and the law,
         the planner keeping the problem's friction interval. No effect without
         friction.
+    consecutive : bool, default True
+        Each move starts where the previous one stopped (its final error, and any
+        speed left at the end of its horizon, carried over; the identifier takes the
+        start's position inside its count and its speed as unknown, the speed
+        within what the plant had left at the end of the last move). False: every
+        move starts on its nominal start exactly, on a count's edge, at rest.
     limit : bool, default True
-        Refuse moves whose batches (the plants, and the certificates' vertex plants)
-        are beyond the request caps (docs/simulation.md), before the first move.
+        Refuse moves whose batches are beyond the request caps (docs/simulation.md),
+        before any grid is built: the K moves of the n plants with their histories,
+        the pre-move check's plants of n boxes, and the RK4 step on the prior box's
+        corners (the sample count is capped whatever ``limit`` says).
     limit_names : dict, optional
         How those messages name the inputs (keys of
-        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives flags).
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`, ``moves`` among
+        them; the CLI gives its flags).
 
     Returns
     -------
@@ -715,21 +1022,26 @@ def adapt(
     later = setting if later_setting is None else later_setting
     margin = setting.plan_margin
     fixed = robust_t_f_s(problem, prior, margin)
+    defaulted_horizon = horizon_s is None
     if horizon_s is None:
         horizon_s = default_horizon_s(robust_t_f_s(problem, prior, 0.0))
     ts = problem.controller.sample_time_s
     corners = vertex_plants(problem)
     if substeps is None:  # the stiffer of the true plants and the prior box's corners
         substeps = max(auto_substeps(plants, ts), auto_substeps(corners, ts))
-    # before the first move: the plants' batch (every history kept) and the certificates'
-    # (4 corners x the disturbance cases x the f_c ends, per plant; metrics only)
     n = plants.size
-    check_run(n, horizon_s, ts, substeps, n, names, plants=plants, limit=limit)
+    if defaulted_horizon:
+        names["horizon"] = f"the default {names['horizon']}, max(1.5 s, 3 t_f)"
+    # before any grid: the K moves of the plants (every history kept), the RK4 step on
+    # the prior box's corners (every box lies inside it), and the pre-move check's
+    # largest batch (its plants of n boxes; metrics only)
+    check_run(n, horizon_s, ts, substeps, n, names, plants=plants,
+              runs=(int(moves), names["moves"]), limit=limit)
     check_run(n, horizon_s, ts, substeps, 0, names, plants=corners, limit=limit)
     if certify:
-        per_plant = 4 * len(_certificate_cases()) * (2 if pb.has_coulomb else 1)
-        check_run(per_plant * n, horizon_s, ts, substeps, 0,
-                  {**names, "n": f"{per_plant} certificate plants x {n} plants, {names['n']}"},
+        per_box = len(_unit_points_check(problem)) * len(_check_cases())
+        check_run(per_box * n, horizon_s, ts, substeps, 0,
+                  {**names, "n": f"{per_box} check plants x {n} boxes, {names['n']}"},
                   limit=limit)
     options = SimulationOptions(
         horizon_s, substeps=substeps,
@@ -754,27 +1066,36 @@ def adapt(
     consistent = np.zeros(shape, dtype=bool)
     within = np.zeros(shape, dtype=bool)
     margins = np.empty(shape)
-    certified = np.zeros(shape, dtype=bool)
+    checked = np.zeros(shape, dtype=bool)
     all_boxes = np.empty(shape + (4,))
     coulomb_boxes = np.empty(shape + (2,)) if pb.has_coulomb else None
     history_polys = []
     prior_dict = dict(zip(BOX_KEYS, prior, strict=True))
+    # where each plant is (absolute, rad) and how fast it moves when a move ends
+    theta_end, omega_end = np.zeros(n), np.zeros(n)
+    start_known = np.zeros(shape)
     etas = []
     for k in range(int(moves)):
         direction = 1.0 if k % 2 == 0 else -1.0
+        origin = 0.0 if direction > 0 else problem.move.distance_rad
+        # where the controller knows the move starts: the encoder's count of the end of
+        # the last move, in this move's frame (its lower edge)
+        start_known[k] = np.floor(theta_end / q) * q - origin if consecutive else 0.0
         st = setting if k == 0 else later
         floor = zoh_reaching_floor(problem, st.c_per_s) if reaching_floor else 0.0
         etas.append(floor)
         if certify:
-            cert = certify_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
-                                 sample_average=sample_average, seed=1000 + k, limit=False)
-            plans, margins[k], certified[k] = cert.plans, cert.plan_margin, cert.certified
+            cert = check_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
+                               sample_average=sample_average, seed=1000 + k,
+                               start_rad=start_known[k], limit=False)  # checked above
+            plans, margins[k], checked[k] = cert.plans, cert.plan_margin, cert.checked
         else:
-            cache: dict[tuple, Trajectory] = {}
-            for box in boxes:
-                if box not in cache:
-                    cache[box] = robust_plan(problem, box, st.plan_margin, direction)
-            plans = [cache[box] for box in boxes]
+            plans = robust_plans(problem, boxes, st.plan_margin, direction)
+            if any(p is None for p in plans):
+                from ballscrew_opt.errors import InfeasibleError
+
+                raise InfeasibleError("no robust plan on an identified box with plan margin "
+                                      f"{st.plan_margin:g}")
             margins[k] = st.plan_margin
         planned[k] = [p.duration_s for p in plans]
         bx = np.array(boxes)
@@ -786,7 +1107,10 @@ def adapt(
             inside[k] &= ((coulomb_boxes[k, :, 0] <= own_c[:, 0])
                           & (own_c[:, 1] <= coulomb_boxes[k, :, 1]))
         law = _box_law(problem, plans, boxes, st, floor, t_grid, sample_average, d_law)
+        # the move's frame: its plan starts at 0 at the nominal start (0 or r); the plant
+        # starts where the last move left it (consecutive) or on the start exactly
         run = simulate(law, plants, options, tolerance_rad=tolerance_rad, history="all",
+                       start_rad=theta_end - origin, start_rad_s=omega_end,
                        limit=False)  # checked before the first move
         metrics, hist = run.metrics, run.history
         settle[k] = metrics.settling_time_s
@@ -794,20 +1118,33 @@ def adapt(
         u_req = hist.u_requested
         within[k] = np.all((u_req >= problem.input.u_min) & (u_req <= problem.input.u_max),
                            axis=0)
-        counts = np.floor(hist.theta_rad[:-1] / q)
-        counts[0] = 0.0
-        # every move of this loop starts at theta = 0 exactly, on a count's edge (the
-        # identifier's default takes the start anywhere inside its count: issue 18)
+        # the log: the absolute encoder's counts from the move's first count. Started where
+        # the last move stopped, the start lies anywhere inside its count and the axis
+        # may still creep: the identifier takes both as unknown (start offset in [0, 1)
+        # count, |theta'(0)| <= the speed the plant had left at the end of the last move)
+        # (not consecutive: from theta = 0 exactly, on a count's edge of the move's frame)
+        absolute = np.floor(((origin if consecutive else 0.0) + hist.theta_rad[:-1]) / q)
+        counts = absolute - absolute[0]
+        if consecutive:
+            start_speed = np.abs(omega_end)  # each plant's own (batch-independent)
+            theta_end = origin + hist.theta_rad[-1]
+            omega_end = hist.theta_dot_rad_s[-1].copy()
+        else:
+            start_speed = np.zeros(n)
+            theta_end = np.full(n, origin + problem.move.distance_rad * direction)
         # the known constant load (gravity) is a term of its own, not part of |d|
         load = (pb.constant_load_min, pb.constant_load_max)
+        offset = START_ANYWHERE if consecutive else START_ON_EDGE
         cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict,
-                                constant_load=load, start_offset_counts=START_ON_EDGE)
+                                constant_load=load, start_offset_counts=offset,
+                                start_speed_max=start_speed)
         ids = identify(cons, polys, clamps=[tuple(b[:4]) for b in boxes])
         if separate:  # (beta, alpha, f_c) on each polygon's box, |d| <= D (LPs per plant)
             # the simulator's friction is f_c sgn(theta') exactly (stiction, no smoothing)
             ids = [refine_friction(r, counts[:, i], hist.u_applied[:, i], ts, counts_rev,
                                    pb.disturbance_max, boxes[i][4:6], constant_load=load,
-                                   start_offset_counts=START_ON_EDGE)
+                                   start_offset_counts=offset,
+                                   start_speed_max=float(start_speed[i]))
                    for i, r in enumerate(ids)]
         consistent[k] = [r.consistent for r in ids]
         polys = [r.polygon if r.consistent else polys[i] for i, r in enumerate(ids)]
@@ -818,12 +1155,13 @@ def adapt(
     return AdaptResult(planned, settle, max_u, all_boxes, inside, consistent, within, own, fixed,
                        history_polys, setting, plants, float(tolerance_rad), float(horizon_s),
                        prior, setting_source, plan_margin=margins,
-                       certified=certified if certify else None,
+                       checked=checked if certify else None,
                        gain_floor=np.array(etas), sample_average=sample_average,
                        coulomb_boxes=coulomb_boxes, own_coulomb=own_c,
                        friction=None if not pb.has_coulomb
                        else ("separate" if separate else "in d"),
-                       band=settle_band.to_dict(), substeps=int(options.substeps))
+                       band=settle_band.to_dict(), substeps=int(options.substeps),
+                       start_rad=start_known)
 
 
 def robust_plan(problem: Problem, box, margin: float, direction: float = 1.0) -> Trajectory:

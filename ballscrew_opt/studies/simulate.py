@@ -29,6 +29,7 @@ from ballscrew_opt.control.sliding import (
 )
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.simulation.batch import (
+    LIMIT_NAMES,
     BatchResult,
     SimulationOptions,
     SimulationRun,
@@ -286,11 +287,12 @@ def run(
 
 
 #: How the caps' messages name the inputs when the library is called directly (the
-#: parameters of :func:`simulate_problem`, :func:`table1`, ``tune`` and ``adapt``); the CLI
-#: gives the flags of the command run instead (cli/common.limit_names).
-LIBRARY_LIMIT_NAMES = {"n": "n", "horizon": "horizon_s", "substeps": "substeps",
-                       "sample_time": "controller.sample_time_s", "quantise": "quantise",
-                       "no_limit": "limit=False"}
+#: parameters of :func:`simulate_problem`, :func:`table1`, ``tune`` and ``adapt``: the
+#: simulator's :data:`~ballscrew_opt.simulation.batch.LIMIT_NAMES` with the studies'
+#: ``n``, ``quantise`` and ``moves``); the CLI gives the flags of the command run instead
+#: (cli/common.limit_names, the one place they are spelled). A name None leaves that
+#: input out of the message.
+LIBRARY_LIMIT_NAMES = {**LIMIT_NAMES, "n": "n", "quantise": "quantise", "moves": "moves"}
 
 
 def limit_names_of(names: dict | None) -> dict:
@@ -312,13 +314,16 @@ def check_quantise(problem: Problem, quantise: bool, names: dict | None = None) 
 
 def check_run(n_plants: int, horizon_s: float, sample_time_s: float, substeps: int | None,
               history_plants: int = 0, names: dict | None = None, *,
-              plants: PlantSet | None = None, limit: bool = True) -> None:
+              plants: PlantSet | None = None, runs: tuple[int, str] | None = None,
+              limit: bool = True) -> None:
     """Refuse a closed-loop request before any work, naming the inputs as ``names`` does.
 
-    The sample count is capped whatever ``limit`` says (the sample grid is held in
-    memory: :data:`~ballscrew_opt.simulation.batch.MAX_SAMPLES`); with ``limit``, the
-    estimated time and memory (:func:`~ballscrew_opt.simulation.batch.check_request`)
-    and, given ``plants`` and ``substeps``, the RK4 step's stability
+    The one pre-run check of every closed-loop study (simulate, table1, tune, adapt,
+    report). The sample count is capped whatever ``limit`` says (the sample grid is
+    held in memory: :data:`ballscrew_opt.cost.MAX_SAMPLES`); with ``limit``, the cost
+    model's estimated time and memory
+    (:func:`~ballscrew_opt.simulation.batch.check_request`) and, given ``plants`` and
+    ``substeps``, the RK4 step's stability
     (:func:`~ballscrew_opt.simulation.batch.check_step`).
 
     Parameters
@@ -334,23 +339,23 @@ def check_run(n_plants: int, horizon_s: float, sample_time_s: float, substeps: i
         How the messages name the inputs (:data:`LIBRARY_LIMIT_NAMES` keys).
     plants : PlantSet, optional
         The plants, for the step's stability.
+    runs : (int, str), optional
+        The batch is run this many times one after the other, and what they are
+        (``(3, "--moves")``): the compute adds up, the memory is one run's.
     limit : bool
         False: only the sample count is capped.
     """
-    from ballscrew_opt.simulation.batch import MAX_SAMPLES, check_request, check_step
-    from ballscrew_opt.units import number
+    from ballscrew_opt.cost import MAX_SAMPLES, check_samples
+    from ballscrew_opt.simulation.batch import check_request, check_step
 
     names = limit_names_of(names)
-    samples = horizon_s / sample_time_s
-    if not (math.isfinite(samples) and samples <= MAX_SAMPLES):
-        raise SpecError(
-            f"{number(horizon_s, 4)} s ({names['horizon']}) / {number(sample_time_s, 4)} s "
-            f"({names['sample_time']}) is {number(samples, 4)} samples, above the cap of "
-            f"{MAX_SAMPLES:.0e} (whatever {names['no_limit']} says); ask for less"
-        )
+    anyway = "" if names["no_limit"] is None else f" (whatever {names['no_limit']} says)"
+    check_samples(horizon_s, sample_time_s, MAX_SAMPLES, duration_name=names["horizon"],
+                  sample_time_name=names["sample_time"], advice=f"ask for less{anyway}")
     if not limit:
         return
-    check_request(n_plants, horizon_s, sample_time_s, substeps, history_plants, names)
+    check_request(n_plants, horizon_s, sample_time_s, substeps, history_plants, names,
+                  runs=runs)
     if plants is not None and substeps is not None:
         check_step(plants, sample_time_s, substeps, names)
 

@@ -101,6 +101,43 @@ def settings_controller(
     )
 
 
+def check_batch_request(n_plants: int, horizon_s: float, sample_time_s: float,
+                        substeps: int | None, names: dict | None = None, *,
+                        plants: PlantSet | None = None, limit: bool = True) -> None:
+    """Refuse (SpecError) a search whose largest batch is beyond the simulator's caps.
+
+    The largest batch of :func:`evaluate_settings` runs ``MAX_PLANTS_PER_BATCH //
+    n`` settings (at least 1) of the n plants and keeps every history; it goes
+    through the studies' one pre-run check
+    (:func:`ballscrew_opt.studies.simulate.check_run`, the cost model of
+    :mod:`ballscrew_opt.cost`) before any sample grid or forcing table.
+
+    Parameters
+    ----------
+    n_plants : int
+        Plants of the set searched on.
+    horizon_s, sample_time_s : float, s
+    substeps : int or None
+        None: estimated at the default (before the plants are drawn).
+    names : dict, optional
+        As :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; ``n`` names
+        the plant set (the message counts the batch as settings x plants of it).
+    plants : PlantSet, optional
+        The plants, for the RK4 step's stability.
+    limit : bool, default True
+        False: only the sample count is capped.
+    """
+    from ballscrew_opt.studies.simulate import check_run, limit_names_of
+
+    names = limit_names_of(names)
+    per_batch = max(1, MAX_PLANTS_PER_BATCH // n_plants)
+    batch = per_batch * n_plants
+    batch_names = {**names, "n": f"{per_batch} setting{'s' if per_batch > 1 else ''} of the "
+                   f"search x {n_plants} plants, {names['n']}"}
+    check_run(batch, horizon_s, sample_time_s, substeps, batch, batch_names, plants=plants,
+              limit=limit)
+
+
 def sample_grid(sample_time_s: float, horizon_s: float) -> np.ndarray:
     """The sample instants :func:`simulate_batch` uses, shape (N+1,), s."""
     n_samples = int(math.ceil(horizon_s / sample_time_s - 1e-9))
@@ -118,6 +155,7 @@ def tile_plants(plants: PlantSet, m: int) -> PlantSet:
         random_amplitude=tile(plants.random_amplitude), coulomb_level=tile(plants.coulomb_level),
         seed=plants.seed, labels=tuple(plants.labels) * m if plants.labels else (),
         constant_load=tile(plants.constant_load),
+        opposing_amplitude=tile(plants.opposing_amplitude),
     )
 
 
@@ -576,8 +614,9 @@ def tune(
         Quantise the measurement and the input with the rig's encoder and D/A
         (``rig.encoder_counts_per_rev``, ``rig.dac_bits``; at least one is needed).
     limit : bool, default True
-        Refuse a search whose batch (settings x plants) is beyond the request caps
-        (docs/simulation.md), before any batch runs.
+        Refuse a search whose largest batch (settings x plants,
+        :func:`check_batch_request`) is beyond the request caps (docs/simulation.md),
+        before a named set's plants are drawn and again before any grid is built.
     limit_names : dict, optional
         How those messages name the inputs (keys of
         :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives flags).
@@ -602,7 +641,6 @@ def tune(
     from ballscrew_opt.errors import InfeasibleError, SolverError
     from ballscrew_opt.studies.simulate import (
         check_quantise,
-        check_run,
         limit_names_of,
         plan_trajectory,
         plant_set,
@@ -617,11 +655,6 @@ def tune(
         raise SpecError(f"`refine_steps` ({tuple(refine_steps)!r}) must be numbers > 0")
     names = limit_names_of({"n": "plants", **(limit_names or {})})
     check_quantise(problem, quantise, names)
-    plants_name = "given"
-    if plants is None:
-        plants = "vertices"
-    if isinstance(plants, str):
-        plants, plants_name = plant_set(problem, plants, n, seed), plants
     settle_band = settling_band(problem, band, tolerance_rad)
     tolerance_rad = settle_band.rad
 
@@ -631,11 +664,24 @@ def tune(
     ts = problem.controller.sample_time_s
     if horizon_s is None:
         horizon_s = default_horizon_s(t_f0)
+        names["horizon"] = f"the default {names['horizon']}, max(1.5 s, 3 t_f)"
+    plants_name = "given"
+    if plants is None:
+        plants = "vertices"
+    if isinstance(plants, str):
+        # a named set's search is refused before its plants are drawn (the vertex set
+        # has 24 plants, or 48 with dry friction: counted as 24 here, exactly below)
+        count = {"nominal": 1, "vertices": 24}.get(plants, n)
+        check_batch_request(count, horizon_s, ts, substeps, names, limit=limit)
+        plants, plants_name = plant_set(problem, plants, n, seed), plants
     options = SimulationOptions(
         horizon_s, substeps=substeps,
         encoder_counts_per_rev=problem.rig.encoder_counts_per_rev if quantise else None,
         dac_bits=problem.rig.dac_bits if quantise else None,
     ).resolve(plants, ts)
+    # the largest batch with the substeps the plants chose, before any grid is built
+    check_batch_request(plants.size, horizon_s, ts, options.substeps, names, plants=plants,
+                        limit=limit)
     lattice = _Lattice(
         bases=(COARSE_PLAN_MARGIN[0] * u_range, COARSE_REACHING_MARGIN[0] * u_range,
                COARSE_BOUNDARY_LAYER[0] * v_peak0, COARSE_SLOPE[0] / t_f0),
@@ -693,12 +739,6 @@ def tune(
             f"{_round(lattice.c_max):g} 1/s (c T_s <= {MAX_SLOPE_SAMPLES:g}), below the "
             f"smallest the search tries for this {t_f0:.4g} s move ({c_low:g} 1/s): the "
             "controller samples too slowly for the move")
-    # the largest batch, before any runs: settings x plants, every history kept
-    per_batch = max(1, MAX_PLANTS_PER_BATCH // plants.size)
-    batch_names = {**names, "n": f"{per_batch} setting{'s' if per_batch > 1 else ''} of the "
-                   f"search x {plants.size} plants, {names['n']}"}
-    check_run(per_batch * plants.size, options.horizon_s, ts, options.substeps,
-              per_batch * plants.size, batch_names, plants=plants, limit=limit)
     # at most: the coarse grid, 16 neighbours of `keep` settings per round, the verification
     estimate[0] = n_coarse + len(refine_steps) * MAX_ROUNDS_PER_STEP * keep * 16 + verify + 1
     evaluate(coarse)

@@ -149,24 +149,37 @@ def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict,
     return rows, batches
 
 
-def _check_requests(run: Run, horizon_s: float, vertex_set=None) -> None:
-    """The section's largest batches against the request caps, named as the command's
-    flags (``options.limit_names``): the Monte Carlo set and, when drawn, the vertex set."""
+def _check_requests(run: Run, horizon_s: float, horizon: str, vertex_set=None,
+                    vertex_horizon_s: float | None = None) -> None:
+    """The section's largest batches against the request caps, before their plants are
+    drawn, named as the command's flags (``options.request_names``) through the one
+    pre-run check (:func:`ballscrew_opt.studies.simulate.check_run`): the Monte Carlo
+    set, which runs once per plan and setting (:func:`collect`: their compute adds up),
+    and, when drawn, the vertex set at the longest horizon it runs (its figures')."""
     options = run.options
-    names = options.limit_names or {}
     ts = run.problem.controller.sample_time_s
+    plans, settings = len(study.TRAJECTORIES), len(run.setting_keys)
     study.check_run(options.monte_carlo, horizon_s, ts, options.substeps, 0,
-                    {**names, "n": names.get("n", "monte_carlo")}, limit=options.limit)
+                    options.request_names(horizon), limit=options.limit,
+                    runs=(plans * settings, f"{plans} plans x {settings} settings"))
     if vertex_set is not None:
-        study.check_run(vertex_set.size, horizon_s, ts, options.substeps, vertex_set.size,
-                        {**names, "n": "the vertex set"}, plants=vertex_set,
-                        limit=options.limit)
+        study.check_run(vertex_set.size, vertex_horizon_s or horizon_s, ts, options.substeps,
+                        vertex_set.size,
+                        options.request_names("the report's horizon", n="the vertex set"),
+                        plants=vertex_set, limit=options.limit)
+
+
+def _horizon_name(run: Run) -> str:
+    """The horizon of the closed-loop runs, as the messages name it (the report chooses it)."""
+    return "the report's horizon" + ("" if run.paper_problem else ", max(1.5 s, 3 t_f)")
 
 
 def prepare(run: Run) -> None:
     run.setting_keys = setting_keys(run.problem, run.paper_problem, run.options.tune)
-    # before any work, with the shortest horizon the section can take (1.5 s)
-    _check_requests(run, COMPARISON_HORIZON_S)
+    # before any work, over the shortest horizon the report simulates; collect checks
+    # again over its own
+    _check_requests(run, COMPARISON_HORIZON_S,
+                    f"the report's horizon, at least {COMPARISON_HORIZON_S:g} s")
 
 
 def steps(run: Run) -> list[str]:
@@ -191,7 +204,7 @@ def _tune(run: Run) -> dict:
     return dict(tune(run.problem, plants=run.vertex_set, progress=tune_progress,
                      horizon_s=run.horizon_s, tolerance_rad=run.tolerance_rad,
                      substeps=options.substeps, limit=options.limit,
-                     limit_names={**(options.limit_names or {}), "n": "the vertex set"}
+                     limit_names=options.request_names(_horizon_name(run), n="the vertex set")
                      ).to_dict())
 
 
@@ -203,8 +216,9 @@ def collect(run: Run) -> None:
         run.paper_problem, plan_s, run.solved.results["closed_form"].t_min_s)
     run.vertex_set = vertex_plants(problem, seed=options.seed)
     # every batch of this section before any runs (and before the Monte Carlo plants
-    # are drawn), at its longest horizon
-    _check_requests(run, max([run.horizon_s, *figure_horizon_s.values()]), run.vertex_set)
+    # are drawn): the Monte Carlo set at its horizon, the vertex set at its longest
+    _check_requests(run, run.horizon_s, _horizon_name(run), run.vertex_set,
+                    max([run.horizon_s, *figure_horizon_s.values()]))
     tuned = _tune(run) if "tuned" in run.setting_keys else None
     run.settings = closed_loop_settings(problem, run.setting_keys, tuned)
     names = {key: setting_name(key, tuned) for key in run.setting_keys}
