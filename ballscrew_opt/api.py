@@ -203,7 +203,8 @@ ADAPT_FRICTION = ("separate", "in-d")
 
 
 def adapt_setting(problem: ProblemLike = None, setting: str = "problem",
-                  progress: Callable[[int, int], None] | None = None) -> Setting:
+                  progress: Callable[[int, int], None] | None = None, limit: bool = True,
+                  limit_names: dict | None = None) -> Setting:
     """The controller setting ``adapt`` runs with (``bsopt adapt --setting``).
 
     Parameters
@@ -215,6 +216,9 @@ def adapt_setting(problem: ProblemLike = None, setting: str = "problem",
         setting settles every vertex plant within the input limits).
     progress : callable(done, total), optional
         The tuning's progress.
+    limit, limit_names
+        The tuning's request caps and how their messages name the inputs
+        (:func:`ballscrew_opt.studies.tune.tune`).
     """
     from ballscrew_opt.studies.simulate import Setting
 
@@ -226,7 +230,7 @@ def adapt_setting(problem: ProblemLike = None, setting: str = "problem",
         from ballscrew_opt.studies.tune import tune as _tune
 
         with _parameters():
-            tuned = _tune(problem, progress=progress)
+            tuned = _tune(problem, progress=progress, limit=limit, limit_names=limit_names)
         if not tuned.feasible:
             raise InfeasibleError("bsopt tune found no setting that settles every vertex plant "
                                   "within the input limits on the prior box")
@@ -254,8 +258,9 @@ def adapt(
     horizon_s: float | None = None,
     band: str | float | None = None,
     substeps: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    limit: bool = True,
     limit_names: dict | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> AdaptReport:
     """K moves back and forth, each planned on the box the earlier logs identified
     (``bsopt adapt``).
@@ -288,11 +293,17 @@ def adapt(
         Settling band (``"10um"``, ``"5counts"``, rad); default the problem's.
     substeps : int, optional
         RK4 steps per sample; default chosen from the plants and the prior box.
+    limit : bool, default True
+        Refuse moves whose batches are beyond the request caps (docs/simulation.md),
+        before the setting is tuned and the plants are drawn
+        (:func:`ballscrew_opt.studies.adapt.check_adapt_request`) and again before the
+        first move; False runs them.
+    limit_names : dict, optional
+        How those messages name the inputs (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives its
+        flags).
     progress : callable(done, total), optional
         Called after each move.
-    limit_names : dict, optional
-        How a request beyond the simulator's caps is named (the CLI gives its flags;
-        :func:`ballscrew_opt.studies.adapt.adapt`).
 
     Returns
     -------
@@ -304,6 +315,7 @@ def adapt(
         mean f_c width); ``.inconsistent_logs``, ``.disturbance_bound``.
     """
     from ballscrew_opt.studies.adapt import adapt as _adapt
+    from ballscrew_opt.studies.adapt import check_adapt_request
     from ballscrew_opt.studies.simulate import plant_set
     from ballscrew_opt.studies.summary import adapt_report
 
@@ -322,29 +334,23 @@ def adapt(
         if problem.rig.encoder_counts_per_rev is None:
             raise SpecError("bsopt adapt identifies from encoder counts: the problem needs "
                             "`rig.encoder_counts_per_rev`")
+        # before a setting is tuned or the plants are drawn (studies.adapt checks the
+        # request again with its own horizon and substeps)
+        check_adapt_request(problem, moves, {"nominal": 1, "vertices": 24}.get(plants, n),
+                            horizon_s=horizon_s, substeps=substeps, quantise=quantise,
+                            limit=limit, limit_names=limit_names)
         if isinstance(setting, str):
-            chosen, source = adapt_setting(problem, setting), setting
+            chosen, source = adapt_setting(problem, setting, limit=limit), setting
         else:
             chosen, source = setting, setting_source or "given"
-        # the plants are not drawn for a request beyond the caps (the shortest default
-        # horizon here; studies.adapt checks the request again with its own)
-        from ballscrew_opt.simulation.batch import check_request
-
-        names = {"n": "n", "horizon": "horizon_s", "substeps": "substeps", "moves": "moves",
-                 "no_limit": None, **(limit_names or {})}
-        n_plants = {"nominal": 1, "vertices": 24}.get(plants, n)
-        check_request(n_plants, 1.5 if horizon_s is None else horizon_s,
-                      problem.controller.sample_time_s, substeps, n_plants,
-                      {**names, "horizon": names["horizon"] if horizon_s is not None
-                       else f"the default {names['horizon']}, at least 1.5 s"},
-                      runs=(moves, names["moves"]))
         batch = (plant_set(problem, plants, n=n, seed=seed, disturbance=disturbance,
                            beta=beta, alpha=alpha) if plants == "nominal"
                  else plant_set(problem, plants, n, seed))
         result = _adapt(problem, batch, moves, chosen, horizon_s=horizon_s, quantise=quantise,
                         band=band, substeps=substeps,
                         progress=progress, setting_source=source,
-                        separate_friction=friction == "separate", limit_names=limit_names)
+                        separate_friction=friction == "separate", limit=limit,
+                        limit_names=limit_names)
         return adapt_report(problem, result)
 
 

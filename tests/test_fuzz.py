@@ -670,7 +670,8 @@ def test_a_plan_too_long_for_a_file_is_not_exported(tmp_path, name):
 def test_tune_refuses_the_default_horizon_of_a_very_long_plan(tmp_path, name):
     path = _write_problem(tmp_path, LONG_MOVES[name])
     stderr = _one_line_refusal(["tune", path], "the default --horizon", "above the cap")
-    assert "--no-limit" not in stderr  # tune has none
+    # tune has --no-limit: the message says what it lifts (time, memory) or not (samples)
+    assert "or pass --no-limit" in stderr or "whatever --no-limit says" in stderr
 
 
 def test_tune_refuses_a_huge_horizon():
@@ -698,11 +699,11 @@ def test_report_refuses_a_monte_carlo_set_beyond_the_caps_before_any_work(tmp_pa
 
     monkeypatch.setattr(solve_module, "solve_problem", no_work)
     out = tmp_path / "r"
-    stderr = _one_line_refusal(["report", "-o", out, "--monte-carlo", n], "(--monte-carlo)",
-                               "4 runs (2 plans x 2 settings)", "of compute, above the cap")
-    # the message names only what report has: no --horizon, --substeps or --no-limit
-    for flag in ("--horizon", "--substeps", "--no-limit"):
-        assert flag not in stderr
+    stderr = _one_line_refusal(["report", "-o", out, "--monte-carlo", n],
+                               "(--n or --monte-carlo)", "4 runs (2 plans x 2 settings)",
+                               "of compute, above the cap", "or pass --no-limit")
+    # the message names only what report has: it chooses its horizon (no --horizon)
+    assert "--horizon" not in stderr and "(the report's horizon, at least 1.5 s)" in stderr
     assert not out.exists()
 
 

@@ -374,7 +374,8 @@ def check_step(plants: PlantSet, sample_time_s: float, substeps: int,
             f"{names['sample_time']} = {_g(sample_time_s)} s / {names['substeps']} = {substeps} "
             f"is an RK4 step of {_g(h)} s, but the stiffest plant's rate alpha/beta "
             f"= {_g(rate)} 1/s needs a step <= {_g(RK4_STABILITY_LIMIT / rate)} s to stay "
-            f"stable; raise {names['substeps']}, or pass {names['no_limit']}"
+            f"stable; raise {names['substeps']}"
+            + (f", or pass {names['no_limit']}" if names["no_limit"] else "")
         )
 
 

@@ -39,7 +39,7 @@ from ballscrew_opt.identification.bounds import (
     refine_friction,
 )
 from ballscrew_opt.identification.log import identification_bound
-from ballscrew_opt.simulation.batch import SimulationOptions, check_request, simulate
+from ballscrew_opt.simulation.batch import SimulationOptions, simulate
 from ballscrew_opt.simulation.plant import PlantSet
 from ballscrew_opt.spec import Move, Problem
 from ballscrew_opt.studies.simulate import Setting
@@ -598,7 +598,7 @@ _box_law = box_controller
 def check_plans(
     problem: Problem, boxes, direction: float, setting: Setting, floor: float,
     options: SimulationOptions, tolerance_rad: float, *, sample_average: bool = True,
-    seed: int = 0, rounds: int = CERT_ROUNDS, start_rad=None,
+    seed: int = 0, rounds: int = CERT_ROUNDS, start_rad=None, limit: bool = True,
 ) -> PlanCheck:
     """Plan each box's move and raise its plan margin until the plan passes its check.
 
@@ -641,6 +641,9 @@ def check_plans(
         Where each box's move starts in its frame (the plan starts at 0), as the
         controller knows it (the encoder's reading): the check's plants start there,
         at rest. Default 0.
+    limit : bool, default True
+        Refuse a batch beyond the request caps (:func:`adapt` checks the largest
+        before its first move, naming its parameters, and passes False).
 
     Returns
     -------
@@ -655,7 +658,7 @@ def check_plans(
     if len(distinct) < len(boxes):  # equal boxes (the prior on move 1) checked once
         one = check_plans(problem, [b for b, _ in distinct], direction, setting, floor,
                           options, tolerance_rad, sample_average=sample_average, seed=seed,
-                          rounds=rounds, start_rad=[x for _, x in distinct])
+                          rounds=rounds, start_rad=[x for _, x in distinct], limit=limit)
         where = {key: j for j, key in enumerate(distinct)}
         at = [where[key] for key in keys]
         return PlanCheck([one.plans[j] for j in at], one.plan_margin[at], one.checked[at],
@@ -701,7 +704,7 @@ def check_plans(
         law = _box_law(problem, test_plans, [boxes[i] for i in owner_box], setting, floor,
                        t_grid, sample_average, d_law)
         metrics = simulate(law, test, options, tolerance_rad=tolerance_rad,
-                           start_rad=np.asarray(starts)[owner_box]).metrics
+                           start_rad=np.asarray(starts)[owner_box], limit=limit).metrics
         done_rounds += 1
         deadline = np.array([p.duration_s for p in test_plans])
         on_time = metrics.settling_time_s <= deadline + band_time_s(setting)  # NaN (never): False
@@ -862,6 +865,45 @@ def audit_adapt(problem: Problem, result: AdaptResult, *, n_points: int = 200,
     return audits
 
 
+def check_adapt_request(problem: Problem, moves: int, n_plants: int, *,
+                        horizon_s: float | None = None, substeps: int | None = None,
+                        quantise: bool = False, limit: bool = True,
+                        limit_names: dict | None = None) -> None:
+    """Refuse an :func:`adapt` request before its plants are drawn or a setting is tuned.
+
+    ``quantise`` without encoder or D/A, then the K moves of ``n_plants`` plants with
+    their histories through the studies' one pre-run check
+    (:func:`ballscrew_opt.studies.simulate.check_run`; the sample count whatever
+    ``limit`` says), over ``horizon_s`` or, when it is defaulted, the shortest default
+    (:data:`ballscrew_opt.studies.tune.DEFAULT_HORIZON_S`). :func:`adapt` checks
+    again with its own horizon and substeps and the pre-move check's plants.
+
+    Parameters
+    ----------
+    problem : Problem
+    moves : int
+        K.
+    n_plants : int
+        Plants of the set (nominal 1, vertices 24, Monte Carlo n).
+    horizon_s : float, optional
+        s; None: the default (max(1.5 s, 3 t_f)).
+    substeps : int, optional
+        None: estimated at the default.
+    quantise, limit, limit_names
+        As :func:`adapt`.
+    """
+    from ballscrew_opt.studies.simulate import check_quantise, check_run, limit_names_of
+    from ballscrew_opt.studies.tune import DEFAULT_HORIZON_S
+
+    names = limit_names_of(limit_names)
+    check_quantise(problem, quantise, names)
+    if horizon_s is None:
+        horizon_s = DEFAULT_HORIZON_S
+        names["horizon"] = f"the default {names['horizon']}, at least {DEFAULT_HORIZON_S:g} s"
+    check_run(n_plants, horizon_s, problem.controller.sample_time_s, substeps, n_plants, names,
+              runs=(int(moves), names["moves"]), limit=limit)
+
+
 def adapt(
     problem: Problem,
     plants: PlantSet,
@@ -881,6 +923,7 @@ def adapt(
     reaching_floor: bool = True,
     separate_friction: bool = True,
     consecutive: bool = True,
+    limit: bool = True,
     limit_names: dict | None = None,
 ) -> AdaptResult:
     """Simulate ``moves`` moves back and forth, re-planning on the identified box.
@@ -938,18 +981,28 @@ def adapt(
         start's position inside its count and its speed as unknown, the speed
         within what the plant had left at the end of the last move). False: every
         move starts on its nominal start exactly, on a count's edge, at rest.
+    limit : bool, default True
+        Refuse moves whose batches are beyond the request caps (docs/simulation.md),
+        before any grid is built: the K moves of the n plants with their histories,
+        the pre-move check's plants of n boxes, and the RK4 step on the prior box's
+        corners (the sample count is capped whatever ``limit`` says).
     limit_names : dict, optional
-        How the message of a request beyond the simulator's caps names the inputs
-        (keys ``n``, ``horizon``, ``substeps``, ``moves`` as
-        :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES`; the CLI gives its flags):
-        the K moves of the n plants with their histories are checked before any
-        grid is built (the pre-move check's runs are checked as they start).
+        How those messages name the inputs (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`, ``moves`` among
+        them; the CLI gives its flags).
 
     Returns
     -------
     AdaptResult
     """
-    from ballscrew_opt.studies.simulate import settling_band
+    from ballscrew_opt.simulation.batch import auto_substeps
+    from ballscrew_opt.simulation.plant import vertex_plants
+    from ballscrew_opt.studies.simulate import (
+        check_quantise,
+        check_run,
+        limit_names_of,
+        settling_band,
+    )
     from ballscrew_opt.studies.tune import default_horizon_s
 
     if int(moves) != moves or moves < 1:
@@ -958,6 +1011,8 @@ def adapt(
     if counts_rev is None:
         raise SpecError("identification reads encoder counts: the problem needs "
                         "`rig.encoder_counts_per_rev`")
+    names = limit_names_of(limit_names)
+    check_quantise(problem, quantise, names)
     settle_band = settling_band(problem, band, tolerance_rad)
     tolerance_rad = settle_band.rad
     pb = problem.plant
@@ -971,22 +1026,28 @@ def adapt(
     if horizon_s is None:
         horizon_s = default_horizon_s(robust_t_f_s(problem, prior, 0.0))
     ts = problem.controller.sample_time_s
+    corners = vertex_plants(problem)
     if substeps is None:  # the stiffer of the true plants and the prior box's corners
-        from ballscrew_opt.simulation.batch import auto_substeps
-        from ballscrew_opt.simulation.plant import vertex_plants
-
-        substeps = max(auto_substeps(plants, ts), auto_substeps(vertex_plants(problem), ts))
+        substeps = max(auto_substeps(plants, ts), auto_substeps(corners, ts))
+    n = plants.size
+    if defaulted_horizon:
+        names["horizon"] = f"the default {names['horizon']}, max(1.5 s, 3 t_f)"
+    # before any grid: the K moves of the plants (every history kept), the RK4 step on
+    # the prior box's corners (every box lies inside it), and the pre-move check's
+    # largest batch (its plants of n boxes; metrics only)
+    check_run(n, horizon_s, ts, substeps, n, names, plants=plants,
+              runs=(int(moves), names["moves"]), limit=limit)
+    check_run(n, horizon_s, ts, substeps, 0, names, plants=corners, limit=limit)
+    if certify:
+        per_box = len(_unit_points_check(problem)) * len(_check_cases())
+        check_run(per_box * n, horizon_s, ts, substeps, 0,
+                  {**names, "n": f"{per_box} check plants x {n} boxes, {names['n']}"},
+                  limit=limit)
     options = SimulationOptions(
         horizon_s, substeps=substeps,
         encoder_counts_per_rev=counts_rev if quantise else None,
         dac_bits=problem.rig.dac_bits if quantise else None,
     )
-    n = plants.size
-    names = {"n": "n", "horizon": "horizon_s", "substeps": "substeps", "moves": "moves",
-             "no_limit": None, **(limit_names or {})}
-    if defaulted_horizon:
-        names["horizon"] = f"the default {names['horizon']}, max(1.5 s, 3 t_f)"
-    check_request(n, horizon_s, ts, substeps, n, names, runs=(int(moves), names["moves"]))
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
     q = 2.0 * math.pi / counts_rev
     d_id = identification_bound(problem)  # D (+ dry friction, as d): the polygon cut
@@ -1026,7 +1087,7 @@ def adapt(
         if certify:
             cert = check_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
                                sample_average=sample_average, seed=1000 + k,
-                               start_rad=start_known[k])
+                               start_rad=start_known[k], limit=False)  # checked above
             plans, margins[k], checked[k] = cert.plans, cert.plan_margin, cert.checked
         else:
             plans = robust_plans(problem, boxes, st.plan_margin, direction)
@@ -1049,7 +1110,8 @@ def adapt(
         # the move's frame: its plan starts at 0 at the nominal start (0 or r); the plant
         # starts where the last move left it (consecutive) or on the start exactly
         run = simulate(law, plants, options, tolerance_rad=tolerance_rad, history="all",
-                       start_rad=theta_end - origin, start_rad_s=omega_end)
+                       start_rad=theta_end - origin, start_rad_s=omega_end,
+                       limit=False)  # checked before the first move
         metrics, hist = run.metrics, run.history
         settle[k] = metrics.settling_time_s
         max_u[k] = metrics.max_abs_u_requested

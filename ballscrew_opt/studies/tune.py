@@ -101,28 +101,41 @@ def settings_controller(
     )
 
 
-def check_batch_request(n_plants: int, horizon_s: float, sample_time_s: float, substeps: int,
-                        names: dict | None = None) -> None:
+def check_batch_request(n_plants: int, horizon_s: float, sample_time_s: float,
+                        substeps: int | None, names: dict | None = None, *,
+                        plants: PlantSet | None = None, limit: bool = True) -> None:
     """Refuse (SpecError) a search whose largest batch is beyond the simulator's caps.
 
     The largest batch of :func:`evaluate_settings` runs ``MAX_PLANTS_PER_BATCH //
-    n`` settings (at least 1) of the n plants and keeps every history
-    (:func:`ballscrew_opt.simulation.batch.check_request`, the cost model of
-    :mod:`ballscrew_opt.cost`); checked before any sample grid or forcing table.
+    n`` settings (at least 1) of the n plants and keeps every history; it goes
+    through the studies' one pre-run check
+    (:func:`ballscrew_opt.studies.simulate.check_run`, the cost model of
+    :mod:`ballscrew_opt.cost`) before any sample grid or forcing table.
 
     Parameters
     ----------
+    n_plants : int
+        Plants of the set searched on.
+    horizon_s, sample_time_s : float, s
+    substeps : int or None
+        None: estimated at the default (before the plants are drawn).
     names : dict, optional
-        As :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES`; ``n`` and ``no_limit``
-        are set here (the batch is the tuner's, and it has no --no-limit).
+        As :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; ``n`` names
+        the plant set (the message counts the batch as settings x plants of it).
+    plants : PlantSet, optional
+        The plants, for the RK4 step's stability.
+    limit : bool, default True
+        False: only the sample count is capped.
     """
-    from ballscrew_opt.simulation.batch import check_request
+    from ballscrew_opt.studies.simulate import check_run, limit_names_of
 
+    names = limit_names_of(names)
     per_batch = max(1, MAX_PLANTS_PER_BATCH // n_plants)
     batch = per_batch * n_plants
-    names = {**(names or {}), "n": f"{per_batch} settings x {n_plants} plants a batch",
-             "no_limit": None}
-    check_request(batch, horizon_s, sample_time_s, substeps, batch, names)
+    batch_names = {**names, "n": f"{per_batch} setting{'s' if per_batch > 1 else ''} of the "
+                   f"search x {n_plants} plants, {names['n']}"}
+    check_run(batch, horizon_s, sample_time_s, substeps, batch, batch_names, plants=plants,
+              limit=limit)
 
 
 def sample_grid(sample_time_s: float, horizon_s: float) -> np.ndarray:
@@ -259,6 +272,7 @@ def evaluate_settings(
     options: SimulationOptions,
     tolerance_rad: float,
     progress: Callable[[int], None] | None = None,
+    limit: bool = True,
 ) -> list[Score]:
     """Simulate every setting on every plant, many settings per batch.
 
@@ -275,6 +289,10 @@ def evaluate_settings(
         Settling band, rad.
     progress : callable(k), optional
         Called with the number of settings finished after each batch.
+    limit : bool, default True
+        Refuse a batch beyond the caps of
+        :func:`~ballscrew_opt.simulation.batch.check_limits` (:func:`tune` checks its
+        largest batch itself, naming its parameters, and passes False).
 
     Returns
     -------
@@ -290,7 +308,7 @@ def evaluate_settings(
         chunk = list(settings[start:start + per_batch])
         m = len(chunk)
         law = settings_controller(problem, chunk, plans, t_grid, n)
-        result = simulate_batch(law, tile_plants(plants, m), options)
+        result = simulate_batch(law, tile_plants(plants, m), options, limit=limit)
         settle = settling_time_s(result.t_s, result.theta_rad, law.target_rad, tolerance_rad)
         settle = settle.reshape(m, n)
         u_req = result.u_requested.reshape(result.u_requested.shape[0], m, n)
@@ -309,13 +327,14 @@ def simulate_setting(
     options: SimulationOptions,
     tolerance_rad: float,
     plan: Trajectory | None = None,
+    limit: bool = True,
 ) -> Score:
     """One setting run exactly as ``bsopt simulate --trajectory time-optimal`` runs it.
 
     :class:`ImprovedGSMC` with the setting's c, eta and phi (phi = 0: sgn) follows
     the time-optimal plan with the setting's plan margin, on ``plants`` in one
     batch. A plan margin the planner cannot meet gives an inadmissible score
-    (never settled = every plant).
+    (never settled = every plant). ``limit``: as :func:`evaluate_settings`.
     """
     from ballscrew_opt.errors import InfeasibleError, SolverError
     from ballscrew_opt.studies.simulate import plan_trajectory
@@ -329,7 +348,7 @@ def simulate_setting(
         problem, plan, c_per_s=setting.c_per_s, reaching_margin=setting.reaching_margin,
         boundary_layer_rad_s=setting.boundary_layer_rad_s,
     )
-    result = simulate_batch(law, plants, options)
+    result = simulate_batch(law, plants, options, limit=limit)
     settle = settling_time_s(result.t_s, result.theta_rad, law.target_rad, tolerance_rad)
     return score_runs(setting, settle, result.u_requested, law.u_min, law.u_max, plan.duration_s)
 
@@ -427,7 +446,8 @@ class TuneResult:
     settings_evaluated : int
         Settings simulated (search, verification and baseline).
     plants_name : str
-        ``"vertices"`` or ``"given"`` (plants passed in).
+        The plant set's name (``"vertices"``, ``"nominal"``, ``"monte-carlo"``), or
+        ``"given"`` (plants passed in).
     n_plants : int
     horizon_s, tolerance_rad, sample_time_s : float
     substeps : int
@@ -440,6 +460,10 @@ class TuneResult:
         The coarse grid in the problem's units and the refinement rule.
     controller_defaulted : bool
         The problem had no ``[controller]`` section (its defaults were the baseline).
+    seed : int
+        Seed of the plant set (Monte Carlo plants, random disturbances).
+    quantise : bool
+        The runs quantised the measurement and the input (rig encoder, D/A).
     """
 
     best: Score
@@ -457,6 +481,8 @@ class TuneResult:
     search: dict
     controller_defaulted: bool = False
     band: SettlingBand | None = None
+    seed: int = 0
+    quantise: bool = False
 
     @property
     def setting(self) -> Setting:
@@ -501,7 +527,8 @@ class TuneResult:
             "controller_defaulted": self.controller_defaulted,
             "settings_evaluated": self.settings_evaluated,
             "verified": [s.to_dict() for s in self.verified],
-            "plants": {"set": self.plants_name, "n": self.n_plants},
+            "plants": {"set": self.plants_name, "n": self.n_plants, "seed": self.seed},
+            "quantise": self.quantise,
             "trajectory": "time-optimal",
             "horizon_s": self.horizon_s,
             "tolerance_rad": self.tolerance_rad,
@@ -536,16 +563,20 @@ def baseline_setting(problem: Problem) -> Setting:
 def tune(
     problem: Problem,
     *,
-    plants: PlantSet | None = None,
+    plants: PlantSet | str | None = None,
+    n: int = 1000,
+    seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
     horizon_s: float | None = None,
     tolerance_rad: float | None = None,
     substeps: int | None = None,
     band=None,
+    quantise: bool = False,
+    limit: bool = True,
+    limit_names: dict | None = None,
     refine_steps: Sequence[float] = REFINE_STEPS,
     keep: int = KEEP,
     verify: int = VERIFY,
-    limit_names: dict | None = None,
 ) -> TuneResult:
     """Search c, eta, phi and the plan margin for the smallest worst-case settling.
 
@@ -560,8 +591,12 @@ def tune(
     Parameters
     ----------
     problem : Problem
-    plants : PlantSet, optional
-        Default: the vertex x disturbance set, ``plant_set(problem, "vertices")``.
+    plants : PlantSet or str, optional
+        The plants, or a set's name for ``plant_set(problem, name, n, seed)``
+        (nominal, vertices, monte-carlo). Default: the vertex x disturbance set,
+        ``"vertices"``.
+    n, seed : int
+        Monte Carlo plants (``plants="monte-carlo"``) and the seed of a named set.
     progress : callable(done, total), optional
         Called after each batch with settings done and an estimate of the total.
     horizon_s : float, optional
@@ -575,18 +610,22 @@ def tune(
     band : str or float, optional
         Settling band with a unit (``"10um"``, ``"5counts"``) or in rad; default the
         problem's (:func:`ballscrew_opt.studies.simulate.settling_band`).
+    quantise : bool
+        Quantise the measurement and the input with the rig's encoder and D/A
+        (``rig.encoder_counts_per_rev``, ``rig.dac_bits``; at least one is needed).
+    limit : bool, default True
+        Refuse a search whose largest batch (settings x plants,
+        :func:`check_batch_request`) is beyond the request caps (docs/simulation.md),
+        before a named set's plants are drawn and again before any grid is built.
+    limit_names : dict, optional
+        How those messages name the inputs (keys of
+        :data:`ballscrew_opt.studies.simulate.LIBRARY_LIMIT_NAMES`; the CLI gives flags).
     refine_steps : sequence of float
         Lattice step of each refinement, log2 units (coarse grid: 1).
     keep : int
         Settings whose neighbourhood each refinement round searches (>= 1).
     verify : int
         Best search settings simulated again (>= 1).
-    limit_names : dict, optional
-        How the message of a request beyond the simulator's caps names the horizon
-        and the substeps (keys ``horizon``, ``substeps``, ``sample_time`` of
-        :data:`ballscrew_opt.simulation.batch.LIMIT_NAMES`; the CLI gives its flags).
-        The largest batch is checked (:func:`check_batch_request`) before any grid
-        is built.
 
     Returns
     -------
@@ -600,7 +639,13 @@ def tune(
         The problem cannot move even without a plan margin.
     """
     from ballscrew_opt.errors import InfeasibleError, SolverError
-    from ballscrew_opt.studies.simulate import plan_trajectory, plant_set, settling_band
+    from ballscrew_opt.studies.simulate import (
+        check_quantise,
+        limit_names_of,
+        plan_trajectory,
+        plant_set,
+        settling_band,
+    )
 
     if int(keep) != keep or keep < 1:
         raise SpecError(f"`keep` ({keep!r}) must be a whole number >= 1")
@@ -608,9 +653,8 @@ def tune(
         raise SpecError(f"`verify` ({verify!r}) must be a whole number >= 1")
     if any(not (math.isfinite(x) and x > 0) for x in refine_steps):
         raise SpecError(f"`refine_steps` ({tuple(refine_steps)!r}) must be numbers > 0")
-    plants_name = "given"
-    if plants is None:
-        plants, plants_name = plant_set(problem, "vertices"), "vertices"
+    names = limit_names_of({"n": "plants", **(limit_names or {})})
+    check_quantise(problem, quantise, names)
     settle_band = settling_band(problem, band, tolerance_rad)
     tolerance_rad = settle_band.rad
 
@@ -618,12 +662,26 @@ def tune(
     t_f0, v_peak0 = scale_plan.duration_s, scale_plan.peak_velocity_rad_s
     u_range = problem.input.u_max - problem.input.u_min
     ts = problem.controller.sample_time_s
-    names = {"horizon": "horizon_s", "substeps": "substeps", **(limit_names or {})}
     if horizon_s is None:
         horizon_s = default_horizon_s(t_f0)
         names["horizon"] = f"the default {names['horizon']}, max(1.5 s, 3 t_f)"
-    options = SimulationOptions(horizon_s, substeps=substeps).resolve(plants, ts)
-    check_batch_request(plants.size, horizon_s, ts, options.substeps, names)
+    plants_name = "given"
+    if plants is None:
+        plants = "vertices"
+    if isinstance(plants, str):
+        # a named set's search is refused before its plants are drawn (the vertex set
+        # has 24 plants, or 48 with dry friction: counted as 24 here, exactly below)
+        count = {"nominal": 1, "vertices": 24}.get(plants, n)
+        check_batch_request(count, horizon_s, ts, substeps, names, limit=limit)
+        plants, plants_name = plant_set(problem, plants, n, seed), plants
+    options = SimulationOptions(
+        horizon_s, substeps=substeps,
+        encoder_counts_per_rev=problem.rig.encoder_counts_per_rev if quantise else None,
+        dac_bits=problem.rig.dac_bits if quantise else None,
+    ).resolve(plants, ts)
+    # the largest batch with the substeps the plants chose, before any grid is built
+    check_batch_request(plants.size, horizon_s, ts, options.substeps, names, plants=plants,
+                        limit=limit)
     lattice = _Lattice(
         bases=(COARSE_PLAN_MARGIN[0] * u_range, COARSE_REACHING_MARGIN[0] * u_range,
                COARSE_BOUNDARY_LAYER[0] * v_peak0, COARSE_SLOPE[0] / t_f0),
@@ -666,7 +724,7 @@ def tune(
 
         for setting, score in zip(
             todo, evaluate_settings(problem, todo, plants, plans, options, tolerance_rad,
-                                    progress=report), strict=True):
+                                    progress=report, limit=False), strict=True):
             scores[setting] = score
 
     def ranked() -> list[Score]:
@@ -696,11 +754,11 @@ def tune(
     finalists = [s for s in ranked() if math.isfinite(s.plan_t_f_s)][:verify]
     verified = sorted(
         (simulate_setting(problem, s.setting, plants, options, tolerance_rad,
-                          plans[s.setting.plan_margin]) for s in finalists),
+                          plans[s.setting.plan_margin], limit=False) for s in finalists),
         key=Score.key,
     )
     baseline = simulate_setting(problem, baseline_setting(problem), plants, options,
-                                tolerance_rad)
+                                tolerance_rad, limit=False)
     best = verified[0] if verified and verified[0].key() <= baseline.key() else baseline
     evaluated = len(scores) + len(verified) + 1
     if progress is not None:
@@ -728,6 +786,7 @@ def tune(
             "verify": verify,
         },
         controller_defaulted=bool(getattr(problem, "controller_defaulted", False)),
+        seed=int(seed), quantise=bool(quantise),
     )
 
 

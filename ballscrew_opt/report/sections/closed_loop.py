@@ -64,8 +64,10 @@ def _plan_summary(metrics, planned_s: float) -> dict:
     }
 
 
-def _comparison(problem, setting: study.Setting, plants, horizon_s: float) -> tuple[dict, dict]:
-    cmp = study.compare_plans(problem, setting, plants, horizon_s=horizon_s)
+def _comparison(problem, setting: study.Setting, plants, horizon_s: float, options
+                ) -> tuple[dict, dict]:
+    cmp = study.compare_plans(problem, setting, plants, horizon_s=horizon_s,
+                              substeps=options.substeps, limit=options.limit)
     out = {kind: _plan_summary(cmp[kind], cmp["t_f"][kind]) for kind in study.TRAJECTORIES}
     out["sooner_everywhere"] = cmp["sooner_everywhere"]
     fast = np.nan_to_num(cmp["time-optimal"].settling_time_s, nan=np.inf)
@@ -121,15 +123,16 @@ def _figure_cases(problem, settings, with_paper: bool, vertex_set, names: dict[s
     ] + fast
 
 
-def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict
-                  ) -> tuple[list[dict], list]:
+def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict,
+                  report_options) -> tuple[list[dict], list]:
     """Each figure's run: its controller on its plants (the Table 1 plant = box centre
     with Coulomb friction D, or the vertex set)."""
     rows, batches = [], []
     for file, label, name, plan, setting, plants, plant_label in cases:
         controller = study.build_controller(name, problem, plan, **_overrides(setting))
-        options = SimulationOptions(figure_horizon_s[name])
-        report = study.run(controller, plants, options, tolerance_rad)
+        options = SimulationOptions(figure_horizon_s[name], substeps=report_options.substeps)
+        report = study.run(controller, plants, options, tolerance_rad,
+                           limit=report_options.limit)
         summary = report.summary
         rows.append({
             "file": file, "label": label, "controller": name, "plants": plant_label,
@@ -146,29 +149,37 @@ def _nominal_runs(problem, tolerance_rad: float, cases, figure_horizon_s: dict
     return rows, batches
 
 
-def _limit_names(horizon: str) -> dict:
-    """How the cost model's messages name the report's inputs: it has --monte-carlo
-    (and --n), but no --horizon, --substeps or --no-limit."""
-    return {"n": "--monte-carlo", "horizon": horizon, "substeps": None, "no_limit": None}
-
-
-def _check_monte_carlo(run: Run, horizon_s: float, horizon: str) -> None:
-    """Refuse a Monte Carlo set beyond the simulator's caps before its plants are drawn:
-    the set runs once per plan and setting (:func:`collect`), and their compute adds up."""
-    from ballscrew_opt.simulation.batch import check_request
-
+def _check_requests(run: Run, horizon_s: float, horizon: str, vertex_set=None,
+                    vertex_horizon_s: float | None = None) -> None:
+    """The section's largest batches against the request caps, before their plants are
+    drawn, named as the command's flags (``options.request_names``) through the one
+    pre-run check (:func:`ballscrew_opt.studies.simulate.check_run`): the Monte Carlo
+    set, which runs once per plan and setting (:func:`collect`: their compute adds up),
+    and, when drawn, the vertex set at the longest horizon it runs (its figures')."""
+    options = run.options
+    ts = run.problem.controller.sample_time_s
     plans, settings = len(study.TRAJECTORIES), len(run.setting_keys)
-    check_request(run.options.monte_carlo, horizon_s, run.problem.controller.sample_time_s,
-                  None, 0, _limit_names(horizon),
-                  runs=(plans * settings, f"{plans} plans x {settings} settings"))
+    study.check_run(options.monte_carlo, horizon_s, ts, options.substeps, 0,
+                    options.request_names(horizon), limit=options.limit,
+                    runs=(plans * settings, f"{plans} plans x {settings} settings"))
+    if vertex_set is not None:
+        study.check_run(vertex_set.size, vertex_horizon_s or horizon_s, ts, options.substeps,
+                        vertex_set.size,
+                        options.request_names("the report's horizon", n="the vertex set"),
+                        plants=vertex_set, limit=options.limit)
+
+
+def _horizon_name(run: Run) -> str:
+    """The horizon of the closed-loop runs, as the messages name it (the report chooses it)."""
+    return "the report's horizon" + ("" if run.paper_problem else ", max(1.5 s, 3 t_f)")
 
 
 def prepare(run: Run) -> None:
     run.setting_keys = setting_keys(run.problem, run.paper_problem, run.options.tune)
     # before any work, over the shortest horizon the report simulates; collect checks
     # again over its own
-    _check_monte_carlo(run, COMPARISON_HORIZON_S,
-                       f"the report's horizon, at least {COMPARISON_HORIZON_S:g} s")
+    _check_requests(run, COMPARISON_HORIZON_S,
+                    f"the report's horizon, at least {COMPARISON_HORIZON_S:g} s")
 
 
 def steps(run: Run) -> list[str]:
@@ -189,10 +200,12 @@ def _tune(run: Run) -> dict:
         if run.progress is not None:
             run.progress(f"{TUNING_STEP}: {done} of ~{total} settings", at, len(run.names))
 
-    horizon = "the report's horizon" + ("" if run.paper_problem else ", max(1.5 s, 3 t_f)")
+    options = run.options
     return dict(tune(run.problem, plants=run.vertex_set, progress=tune_progress,
                      horizon_s=run.horizon_s, tolerance_rad=run.tolerance_rad,
-                     limit_names=_limit_names(horizon)).to_dict())
+                     substeps=options.substeps, limit=options.limit,
+                     limit_names=options.request_names(_horizon_name(run), n="the vertex set")
+                     ).to_dict())
 
 
 def collect(run: Run) -> None:
@@ -201,9 +214,11 @@ def collect(run: Run) -> None:
               else study.plan_trajectory(problem, "time-optimal", 0.0).duration_s)
     run.horizon_s, figure_horizon_s = horizons(
         run.paper_problem, plan_s, run.solved.results["closed_form"].t_min_s)
-    horizon = "the report's horizon" + ("" if run.paper_problem else ", max(1.5 s, 3 t_f)")
-    _check_monte_carlo(run, run.horizon_s, horizon)
     run.vertex_set = vertex_plants(problem, seed=options.seed)
+    # every batch of this section before any runs (and before the Monte Carlo plants
+    # are drawn): the Monte Carlo set at its horizon, the vertex set at its longest
+    _check_requests(run, run.horizon_s, _horizon_name(run), run.vertex_set,
+                    max([run.horizon_s, *figure_horizon_s.values()]))
     tuned = _tune(run) if "tuned" in run.setting_keys else None
     run.settings = closed_loop_settings(problem, run.setting_keys, tuned)
     names = {key: setting_name(key, tuned) for key in run.setting_keys}
@@ -214,14 +229,15 @@ def collect(run: Run) -> None:
         entry = {"key": key, "name": names[key], "setting": setting_dict(setting)}
         for set_key, plants in (("vertices", run.vertex_set), ("monte_carlo", mc_set)):
             run.tick()
-            entry[set_key], settling = _comparison(problem, setting, plants, run.horizon_s)
+            entry[set_key], settling = _comparison(problem, setting, plants, run.horizon_s,
+                                                   options)
             if set_key == "monte_carlo":
                 mc_settling[key] = settling
         closed_loop.append(entry)
 
     run.tick()
     cases = _figure_cases(problem, run.settings, run.with_paper, run.vertex_set, names)
-    runs, batches = _nominal_runs(problem, run.tolerance_rad, cases, figure_horizon_s)
+    runs, batches = _nominal_runs(problem, run.tolerance_rad, cases, figure_horizon_s, options)
     run.state["closed_loop"] = {"batches": batches, "mc_settling": mc_settling}
     run.data["closed_loop"] = {
         "tolerance_rad": run.tolerance_rad,
