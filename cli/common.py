@@ -240,7 +240,39 @@ def table_console():
     from rich.console import Console
 
     given = os.environ.get("COLUMNS", "").strip().isdigit()
-    return Console(width=None if sys.stdout.isatty() or given else PIPE_TABLE_WIDTH)
+    if sys.stdout.isatty():
+        return Console(width=None)
+    # in a pipe or a file rich pads every line to the width with spaces: strip them
+    return Console(width=None if given else PIPE_TABLE_WIDTH,
+                   file=_TrailingSpaceStripper(sys.stdout))
+
+
+class _TrailingSpaceStripper:
+    """A text stream that drops the spaces before each line's end (rich pads lines to
+    the console's width: a piped table would carry ~100 columns of blanks)."""
+
+    def __init__(self, stream) -> None:
+        self.stream, self.pending = stream, ""
+
+    def write(self, text: str) -> int:
+        lines = (self.pending + text).split("\n")
+        self.pending = lines.pop()  # the unfinished line: its spaces may yet end it
+        if lines:
+            self.stream.write("\n".join(line.rstrip(" ") for line in lines) + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        if self.pending.strip(" "):
+            self.stream.write(self.pending)
+            self.pending = ""
+        self.stream.flush()
+
+    def isatty(self) -> bool:
+        return False
+
+    @property
+    def encoding(self) -> str:
+        return getattr(self.stream, "encoding", "utf-8")
 
 
 def given(parameter: str) -> bool:
