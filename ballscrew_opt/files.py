@@ -18,6 +18,12 @@ without a race (:func:`write_new_bytes`, :func:`save_figure`):
   (``.bsopt-PID-XXXX.tmp``), removed on every error and on SIGINT/SIGTERM.
   A temporary file left by a killed run (its PID no longer alive) is removed
   by the next write into that folder.
+* No temporary outlives a handled signal: every temporary file or folder is
+  created and entered in one registry as one step (:func:`deferred_signals`), and
+  the command line's signal handler removes (or undoes) everything registered
+  (:func:`remove_temporaries`) before it stops the run. Python runs a signal
+  handler between any two steps of the main thread, also inside a ``finally``
+  clean-up, so the clean-up of the code being interrupted cannot be relied on.
 * A symbolic link is followed to what it names; a dangling one is refused.
   Only regular files are replaced (never a device, a FIFO or a folder).
 * The folder must exist and bsopt must be able to create a file in it; this is
@@ -33,9 +39,12 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import shutil
 import signal
 import stat
 import tempfile
+import threading
+from collections.abc import Callable
 from pathlib import Path
 
 from ballscrew_opt.errors import SpecError
@@ -64,24 +73,160 @@ def pid_alive(pid: int) -> bool:
     return True
 
 
-@contextlib.contextmanager
-def deferred_signals():
+_HELD_SIGNALS = ("SIGINT", "SIGTERM")
+
+
+class _SignalState:
+    """What a signal handler must know: the held sections and the registry."""
+
+    def __init__(self):
+        # Reentrant: the handler runs in the main thread, maybe while it holds the lock.
+        self.lock = threading.RLock()
+        self.depth = 0  # deferred_signals sections running (any thread)
+        self.held: list[int] = []  # signals that arrived in one, raised again at its end
+        self.registered: dict[str, Callable[[], None]] = {}  # path -> how to remove it
+
+
+_STATE = _SignalState()
+
+
+class deferred_signals:  # noqa: N801 - used as a function: `with deferred_signals():`
     """Hold SIGINT and SIGTERM until the block ends (they are delivered after it).
 
-    Used around the few steps that must not be cut in half: renaming a report
+    Used around the few steps that must not be cut in half: creating a temporary
+    file and registering it (:func:`register_temporary`), renaming a file or a report
     into place, putting the previous one back, removing a staging folder.
-    On platforms without :func:`signal.pthread_sigmask` it does nothing.
+
+    Two mechanisms, because a signal handler written in Python runs in the main
+    thread whichever thread received the signal:
+
+    * the signals are blocked in this thread (:func:`signal.pthread_sigmask`), so
+      the kernel keeps them while the block runs if no other thread takes them;
+    * a handler that calls :func:`hold_signal` first (the command line's does)
+      keeps a signal that still reaches it (through another thread: numpy's BLAS,
+      a solver) and it is raised again with :func:`signal.raise_signal` when the
+      last such block ends, on the thread that ends it.
+
+    Blocks nest; with Python's own SIGINT handler only the first mechanism works.
     """
-    mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None:
-        yield
-        return
-    held = {signal.SIGINT, signal.SIGTERM}
-    previous = mask(signal.SIG_BLOCK, held)
+
+    def __init__(self):
+        self._previous = None
+
+    def __enter__(self):
+        with _STATE.lock:
+            _STATE.depth += 1
+        try:
+            mask = getattr(signal, "pthread_sigmask", None)
+            if mask is not None:
+                numbers = {getattr(signal, name) for name in _HELD_SIGNALS}
+                self._previous = mask(signal.SIG_BLOCK, numbers)
+        except BaseException:
+            with _STATE.lock:
+                _STATE.depth -= 1
+            raise
+        return self
+
+    def __exit__(self, *exc_info):
+        if self._previous is not None:
+            # A signal the kernel kept is handled here, while depth > 0: held.
+            signal.pthread_sigmask(signal.SIG_SETMASK, self._previous)
+        with _STATE.lock:
+            _STATE.depth -= 1
+            again = _STATE.held if _STATE.depth == 0 else []
+            if again:
+                _STATE.held = []
+        if again:
+            # Runs the handler now (raise_signal checks for signals before it returns).
+            signal.raise_signal(again[0])
+        return False
+
+
+def hold_signal(signum: int) -> bool:
+    """For a signal handler: whether ``signum`` must wait for a :func:`deferred_signals`
+    block to end. If so it is kept and raised again when the block ends; the handler
+    should then return at once.
+
+    Parameters
+    ----------
+    signum : int
+        The signal received.
+
+    Returns
+    -------
+    bool
+        True if a block is running (the signal is kept), False if the handler acts now.
+    """
+    if _STATE.depth > 0:
+        _STATE.held.append(signum)
+        return True
+    return False
+
+
+def _remove_path(path: str) -> None:
+    if os.path.isdir(path) and not os.path.islink(path):
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+
+
+def register_temporary(path: str | Path, undo: Callable[[], None] | None = None) -> None:
+    """Enter a temporary file or folder in the registry that a signal handler empties.
+
+    Create the path and register it inside one :func:`deferred_signals` block, so
+    that no handler runs between the two; :func:`forget_temporary` once it is gone
+    or in place.
+
+    Parameters
+    ----------
+    path : str or Path
+        The temporary file or folder (removed by :func:`remove_temporaries`).
+    undo : callable, optional
+        What :func:`remove_temporaries` does instead of removing ``path`` (the
+        report's previous folder, moved aside, is put back or removed).
+    """
+    key = os.fspath(path)
+    with _STATE.lock:
+        _STATE.registered[key] = undo if undo is not None else (lambda: _remove_path(key))
+
+
+def forget_temporary(path: str | Path) -> None:
+    """Take a path out of the registry of :func:`register_temporary` (if it is there)."""
+    with _STATE.lock:
+        _STATE.registered.pop(os.fspath(path), None)
+
+
+def remove_temporaries() -> list[str]:
+    """Remove (or undo) every registered temporary, newest first; for a signal handler.
+
+    Safe to call from a handler at any point of the main thread: registration and
+    creation are one step (:func:`deferred_signals`), and a signal arriving while
+    this runs waits for it (it is held, and dropped: the handler that called this
+    is about to stop the run). Nothing raises.
+
+    Returns
+    -------
+    list of str
+        The paths dealt with.
+    """
+    with _STATE.lock:
+        _STATE.depth += 1  # a nested signal is held, not run inside this loop
     try:
-        yield
+        done = []
+        while _STATE.registered:
+            with _STATE.lock:
+                if not _STATE.registered:
+                    break
+                path, undo = _STATE.registered.popitem()  # the newest first
+            with contextlib.suppress(Exception):
+                undo()
+            done.append(path)
+        return done
     finally:
-        mask(signal.SIG_SETMASK, previous)
+        with _STATE.lock:
+            _STATE.depth -= 1
+            _STATE.held = []
 
 
 def file_kind(mode: int) -> str:
@@ -106,15 +251,16 @@ def _quote(path: Path | str) -> str:
 
 def _probe_folder(folder: Path, option: str, shown: Path) -> None:
     """SpecError unless a file can be created in ``folder`` (created and removed)."""
-    try:
-        handle, name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-", suffix=".tmp",
-                                        dir=folder)
-    except OSError as exc:
-        raise SpecError(f"{option} {_quote(shown)}: cannot write in folder {_quote(folder)} "
-                        f"({exc.strerror or exc})") from None
-    os.close(handle)
-    with contextlib.suppress(OSError):
-        os.unlink(name)
+    with deferred_signals():  # created and removed as one step: never left by a signal
+        try:
+            handle, name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-",
+                                            suffix=".tmp", dir=folder)
+        except OSError as exc:
+            raise SpecError(f"{option} {_quote(shown)}: cannot write in folder "
+                            f"{_quote(folder)} ({exc.strerror or exc})") from None
+        os.close(handle)
+        with contextlib.suppress(OSError):
+            os.unlink(name)
 
 
 def check_new_file(path: str | Path, option: str = "--write", force: bool = False) -> Path:
@@ -268,13 +414,15 @@ def write_new_bytes(path: str | Path, data: bytes, option: str = "--write",
     file = check_new_file(shown, option, force)
     folder = file.parent if str(file.parent) else Path(".")
     remove_stale_temporaries(folder)
-    try:
-        handle, tmp_name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-",
-                                            suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise SpecError(f"{option} {_quote(shown)}: cannot write in {_quote(folder)} "
-                        f"({exc.strerror or exc})") from None
-    tmp = Path(tmp_name)
+    with deferred_signals():  # created and registered as one step (a signal removes it)
+        try:
+            handle, tmp_name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-",
+                                                suffix=".tmp", dir=folder)
+        except OSError as exc:
+            raise SpecError(f"{option} {_quote(shown)}: cannot write in {_quote(folder)} "
+                            f"({exc.strerror or exc})") from None
+        register_temporary(tmp_name)
+        tmp = Path(tmp_name)
     try:
         try:
             with os.fdopen(handle, "wb") as stream:
@@ -288,8 +436,10 @@ def write_new_bytes(path: str | Path, data: bytes, option: str = "--write",
             raise SpecError(f"{option} {_quote(shown)}: cannot be written "
                             f"({exc.strerror or exc})") from None
     finally:
-        with deferred_signals(), contextlib.suppress(OSError):
-            tmp.unlink()
+        with deferred_signals():
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            forget_temporary(tmp)
     return shown
 
 

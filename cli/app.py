@@ -77,11 +77,28 @@ def _mute_stderr() -> None:
         pass
 
 
+#: True while a command runs (set and cleared by BsoptGroup._run): a signal stops it.
+#: Outside, the command's outcome is decided (its exit code, its files) and a signal
+#: changes nothing, see _end_of_run.
+_running = [False]
+#: Set by main(): the process exits after the run (the console script, not CliRunner).
+_console = [False]
+
+
 def _on_signal(signum, frame):
-    # Raised where Python is running; `except BaseException` clean-ups (the atomic
-    # writers) run as for Ctrl-C.
+    if not _running[0]:
+        return
+    # The files being written: a step that must not be cut in half holds the signal
+    # (it comes back when the step ends); otherwise every registered temporary goes
+    # now, as the handler can run anywhere, also inside the writer's own clean-up.
+    files = sys.modules.get("ballscrew_opt.files")  # not imported: nothing written
+    if files is not None:
+        if files.hold_signal(signum):
+            return
+        files.remove_temporaries()
     _received.append(signum)
     _mute_stderr()
+    # Raised where Python is running; `except BaseException` clean-ups run as for Ctrl-C.
     raise KeyboardInterrupt
 
 
@@ -188,24 +205,33 @@ class BsoptGroup(TyperGroup):
     def main(self, *args, **kwargs):  # noqa: D401 - click's signature
         kwargs["standalone_mode"] = False
         _received.clear()
-        previous = _install_signal_handlers()
+        previous: dict = {}
         capture = not sys.warnoptions
         with warnings.catch_warnings(record=capture) as caught:
             if capture:
                 warnings.simplefilter("default")
             try:
-                code = self._run(args, kwargs)
+                code = self._run(args, kwargs, previous)
             finally:
-                for number, handler in previous.items():
-                    signal.signal(number, handler)
+                _end_of_run(previous)
         if code == 0 and caught:
             typer.echo(_warning_note(caught), err=True)
         sys.exit(code)
 
-    def _run(self, args, kwargs) -> int:
-        """Run the command; return the exit code (printing the one error line)."""
+    def _run(self, args, kwargs, previous: dict) -> int:
+        """Run the command; return the exit code (printing the one error line).
+
+        The handlers of SIGINT and SIGTERM are installed (their previous ones put in
+        ``previous``) inside the ``try`` that turns a signal into its exit code, and
+        act only until the command has returned or raised (``_running``).
+        """
         try:
-            result = super().main(*args, **kwargs)
+            try:
+                _running[0] = True
+                previous.update(_install_signal_handlers())
+                result = super().main(*args, **kwargs)
+            finally:
+                _running[0] = False
         except NoArgsIsHelpError as exc:  # bare `bsopt`: the help is the message
             help_text = exc.format_message()  # typer's rich help prints itself, returns ""
             if help_text:
@@ -236,6 +262,23 @@ class BsoptGroup(TyperGroup):
             # library swallowed (IPOPT stops and returns) still ends the run.
             return _interrupted(_received[-1] if _received else signal.SIGINT)
         return result if isinstance(result, int) else 0
+
+
+def _end_of_run(previous: dict) -> None:
+    """The command is over: put the previous signal handlers back, or, in the console
+    script, ignore SIGINT and SIGTERM until the process has exited.
+
+    Nothing is being written any more and the exit code is decided. A signal now
+    would otherwise reach Python's own handlers (at interpreter shutdown: "Exception
+    ignored in threading._shutdown ... KeyboardInterrupt" and exit 0, or a death by
+    the signal without the one line) and say nothing true about the run. Ignoring is
+    chosen over ending with ``os._exit`` (after a flush), which would skip Python's
+    own finalisation and the atexit clean-ups of the libraries. The interpreter
+    keeps an ignored signal ignored while it shuts down (it resets only Python
+    handlers), and bsopt leaves no thread for the shutdown to wait on.
+    """
+    for number, handler in previous.items():
+        signal.signal(number, signal.SIG_IGN if _console[0] else handler)
 
 
 def _out_of_memory(exc: MemoryError) -> str:
@@ -313,4 +356,5 @@ if signal.getsignal(signal.SIGINT) is bsopt._early_sigint:
 
 def main() -> None:
     """Entry point of the `bsopt` console script."""
+    _console[0] = True
     app()

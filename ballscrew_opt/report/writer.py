@@ -6,7 +6,10 @@ run (an error, SIGINT or SIGTERM) leaves no half report, no staging folder, and
 never touches an existing one. A non-empty target is replaced only with
 ``force`` (the old folder is moved aside to ``.DIR.old-PID-XXXX`` first and
 removed last). The renames and the clean-up run with SIGINT and SIGTERM held,
-so a signal cannot cut them in half.
+so a signal cannot cut them in half; both folders are in the registry of
+:func:`ballscrew_opt.files.register_temporary` from the moment they exist, so a
+handled signal at any point removes the staging folder and either puts the old
+folder back (the new one is not in place yet) or removes it (it is).
 
 A run killed outright (SIGKILL, power loss) can leave those folders behind; the
 next run writing the same DIR finds them by name and, if the process that made
@@ -33,7 +36,9 @@ from ballscrew_opt.files import (
     NAME_MAX_BYTES,
     _probe_folder,
     deferred_signals,
+    forget_temporary,
     pid_alive,
+    register_temporary,
 )
 from ballscrew_opt.jsonout import dumps
 from ballscrew_opt.report.build import ReportData, ReportOptions, collect
@@ -167,6 +172,27 @@ def render(report: ReportData) -> dict[str, bytes]:
     return files
 
 
+class _MovedAside:
+    """The previous report, moved aside to ``old`` while the new one goes to ``target``.
+
+    :meth:`undo` is what a signal does at any point of the swap (registered with
+    :func:`~ballscrew_opt.files.register_temporary`): before the new report is in
+    place it puts the previous one back; after, it finishes the swap (removes the
+    previous one). Never both folders, never neither.
+    """
+
+    def __init__(self, old: Path, target: Path):
+        self.old = old
+        self.target = target
+        self.replaced = False  # the new report is in place
+
+    def undo(self) -> None:
+        if self.replaced:
+            shutil.rmtree(self.old, ignore_errors=True)
+        elif self.old.is_dir() and not self.target.exists() and not self.target.is_symlink():
+            os.rename(self.old, self.target)
+
+
 def write_files(files: dict[str, bytes], out_dir: Path, force: bool = False) -> Path:
     """Write ``files`` into ``out_dir`` atomically (see the module docstring).
 
@@ -177,14 +203,16 @@ def write_files(files: dict[str, bytes], out_dir: Path, force: bool = False) -> 
     """
     shown = Path(out_dir)
     target = check_output_dir(shown, force)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-{os.getpid()}-",
-                                        dir=target.parent))
-    except OSError as exc:
-        raise SpecError(f"-o {str(shown)!r}: cannot write in {str(target.parent)!r} "
-                        f"({exc.strerror or exc})") from None
-    old = None
+    with deferred_signals():  # created and registered as one step (a signal removes it)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-{os.getpid()}-",
+                                            dir=target.parent))
+        except OSError as exc:
+            raise SpecError(f"-o {str(shown)!r}: cannot write in {str(target.parent)!r} "
+                            f"({exc.strerror or exc})") from None
+        register_temporary(staging)
+    aside = None
     try:
         for name, content in files.items():
             (staging / name).write_bytes(content)
@@ -196,21 +224,29 @@ def write_files(files: dict[str, bytes], out_dir: Path, force: bool = False) -> 
                 old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-{os.getpid()}-",
                                             dir=target.parent))
                 os.rmdir(old)
+                aside = _MovedAside(old, target)
+                register_temporary(old, aside.undo)
                 os.rename(target, old)
             # rename(2) replaces an empty folder and creates an absent one.
             os.rename(staging, target)
+            forget_temporary(staging)
+            if aside is not None:
+                aside.replaced = True
     except BaseException as exc:
         with deferred_signals():
             shutil.rmtree(staging, ignore_errors=True)
-            if old is not None and old.exists() and not target.exists():
-                os.rename(old, target)  # put the previous report back
+            forget_temporary(staging)
+            if aside is not None:
+                aside.undo()  # put the previous report back
+                forget_temporary(aside.old)
         if isinstance(exc, OSError):
             raise SpecError(f"-o {str(shown)!r}: cannot be written "
                             f"({exc.strerror or exc})") from None
         raise
-    if old is not None:
+    if aside is not None:
         with deferred_signals():
-            shutil.rmtree(old, ignore_errors=True)
+            aside.undo()  # the swap done: the previous report goes
+            forget_temporary(aside.old)
     return target
 
 

@@ -1,0 +1,173 @@
+"""Issue 19, item 4: a handled signal leaves no temporary file or folder, and a signal
+at exit changes nothing.
+
+Each test sends the signal at one exact dangerous point of a real `bsopt` process
+(a monkeypatched step of the child calls ``os.kill`` on itself), where the fuzz
+campaign found a stray file. benchmarks/signal_fuzz.py sends signals at random
+moments of real runs (100 runs a command, docs/robustness.md).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from ballscrew_opt import files
+from ballscrew_opt.files import (
+    deferred_signals,
+    forget_temporary,
+    hold_signal,
+    register_temporary,
+    remove_temporaries,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# The child: signal itself (sys.argv[1]: SIGINT or SIGTERM) when the n-th call
+# (sys.argv[3]) of sys.argv[2] (`mkstemp`, `mkdtemp`, `rename`, `shutdown`) returns;
+# then run `bsopt` on the rest of the arguments through the console script's main().
+CHILD = textwrap.dedent("""
+    import os, signal, sys, tempfile, threading
+    signum = getattr(signal, sys.argv[1])
+    what, n = sys.argv[2], int(sys.argv[3])
+    calls = [0]
+
+    def after(original):
+        def patched(*args, **kwargs):
+            result = original(*args, **kwargs)
+            calls[0] += 1
+            if calls[0] == n:
+                os.kill(os.getpid(), signum)
+            return result
+        return patched
+
+    if what == "mkstemp":
+        tempfile.mkstemp = after(tempfile.mkstemp)
+    elif what == "mkdtemp":
+        tempfile.mkdtemp = after(tempfile.mkdtemp)
+    elif what == "rename":
+        os.rename = after(os.rename)
+    elif what == "shutdown":  # the interpreter's wait for threads, after the run
+        threading._shutdown = after(threading._shutdown)
+    if "report" in sys.argv[4:]:  # no minute of work: a few small files
+        import ballscrew_opt.report.writer as writer
+        writer.collect = lambda *a, **k: None
+        writer.render = lambda report: {f"f{i}.png": b"x" * 1000 for i in range(5)}
+    from bsopt.app import main
+    sys.argv = ["bsopt", *sys.argv[4:]]
+    main()
+""")
+
+
+def _run(sig: str, what: str, n: int, *argv: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", CHILD, sig, what, str(n), *argv], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+
+
+def _temporaries(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+def _interrupted(proc: subprocess.CompletedProcess, sig: str) -> None:
+    assert proc.returncode == 128 + getattr(signal, sig), (proc.returncode, proc.stderr)
+    lines = [line for line in proc.stderr.splitlines() if not line.startswith("wrote ")]
+    assert lines == [f"bsopt: interrupted ({sig})"], proc.stderr
+
+
+# mkstemp calls of `solve --export`: 1 the probe of the check before the work, 2 the
+# probe of the check at the write, 3 the temporary file (a signal right after it is
+# made, before anything can remove it, left it: the stray `.bsopt-PID-*.tmp`).
+@pytest.mark.parametrize("sig, n", [("SIGINT", 1), ("SIGTERM", 2), ("SIGINT", 3),
+                                    ("SIGTERM", 3)])
+def test_a_signal_as_a_temporary_file_is_made_leaves_none(tmp_path, sig, n):
+    out = tmp_path / "plan.json"
+    proc = _run(sig, "mkstemp", n, "solve", "-m", "exact", "--export", str(out))
+    _interrupted(proc, sig)
+    # The signal waits until the file is made and registered, then removes it.
+    assert _temporaries(tmp_path) == [] and not out.exists()
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_as_the_staging_folder_is_made_leaves_none(tmp_path, sig):
+    out = tmp_path / "report"
+    # mkstemp is the probe of -o; mkdtemp 1 is the staging folder.
+    proc = _run(sig, "mkdtemp", 1, "report", "-o", str(out))
+    _interrupted(proc, sig)
+    assert list(tmp_path.iterdir()) == []
+
+
+# The renames of `report --force`: 1 the old report moved aside, 2 the new one into
+# place. A signal right after the second left the old one beside the new one.
+@pytest.mark.parametrize("sig, n", [("SIGINT", 1), ("SIGINT", 2), ("SIGTERM", 2)])
+def test_a_signal_during_the_swap_of_a_forced_report_leaves_one_report(tmp_path, sig, n):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "report.md").write_text("# old\n")
+    proc = _run(sig, "rename", n, "report", "-o", str(out), "--force")
+    _interrupted(proc, sig)
+    # The renames run with the signal held: the swap ends, then the old one goes.
+    assert [p.name for p in tmp_path.iterdir()] == ["report"]
+    assert sorted(p.name for p in out.iterdir()) == [f"f{i}.png" for i in range(5)]
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_finished_process_exits_changes_nothing(tmp_path, sig):
+    # Before: "Exception ignored in: <function _shutdown ...> KeyboardInterrupt" and
+    # exit 0 (SIGINT), or death by SIGTERM without a word (exit -15).
+    out = tmp_path / "plan.json"
+    proc = _run(sig, "shutdown", 1, "solve", "-m", "exact", "--export", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == f"wrote {out}\n"
+    assert out.exists() and _temporaries(tmp_path) == []
+
+
+# --- the registry and the held sections, in this process -------------------------------
+@pytest.fixture
+def handler():
+    """A SIGTERM handler that acts like the command line's (hold, else record)."""
+    seen: list[int] = []
+
+    def on_signal(signum, frame):
+        if hold_signal(signum):
+            return
+        seen.append(signum)
+        remove_temporaries()
+
+    previous = signal.signal(signal.SIGTERM, on_signal)
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_a_signal_in_a_deferred_block_is_handled_when_it_ends(handler, tmp_path):
+    made = tmp_path / ".bsopt-1-x.tmp"
+    with deferred_signals():
+        with deferred_signals():  # blocks nest: the outer one's end counts
+            os.kill(os.getpid(), signal.SIGTERM)
+            made.write_text("")
+            register_temporary(made)
+        assert handler == [] and made.exists()
+    assert handler == [signal.SIGTERM]
+    assert not made.exists() and files._STATE.registered == {}
+
+
+def test_remove_temporaries_removes_files_folders_and_runs_undos(tmp_path):
+    a_file, a_folder = tmp_path / "f.tmp", tmp_path / "d.tmp"
+    a_file.write_text("x")
+    (a_folder / "sub").mkdir(parents=True)
+    undone = []
+    register_temporary(a_file)
+    register_temporary(a_folder)
+    register_temporary(tmp_path / "absent", lambda: undone.append("absent"))
+    register_temporary(tmp_path / "kept")
+    forget_temporary(tmp_path / "kept")
+    assert remove_temporaries() == [str(tmp_path / "absent"), str(a_folder), str(a_file)]
+    assert undone == ["absent"] and list(tmp_path.iterdir()) == []
+    assert files._STATE.registered == {} and files._STATE.depth == 0
