@@ -91,11 +91,15 @@ def _on_signal(signum, frame):
     # The files being written: a step that must not be cut in half holds the signal
     # (it comes back when the step ends); otherwise every registered temporary goes
     # now, as the handler can run anywhere, also inside the writer's own clean-up.
-    files = sys.modules.get("ballscrew_opt.files")  # not imported: nothing written
-    if files is not None:
-        if files.hold_signal(signum):
+    # Not imported yet, or still being imported (the signal came during its import):
+    # nothing is registered.
+    files = sys.modules.get("ballscrew_opt.files")
+    hold = getattr(files, "hold_signal", None)
+    remove = getattr(files, "remove_temporaries", None)
+    if hold is not None and remove is not None:
+        if hold(signum):
             return
-        files.remove_temporaries()
+        remove()
     _received.append(signum)
     _mute_stderr()
     # Raised where Python is running; `except BaseException` clean-ups run as for Ctrl-C.
@@ -349,9 +353,11 @@ def _register() -> None:
 
 _register()
 
-# The imports are done: Python's own SIGINT handler again (see cli/__init__.py).
-if signal.getsignal(signal.SIGINT) is bsopt._early_sigint:
+# The imports are done: Python's own handlers again (see cli/__init__.py).
+if signal.getsignal(signal.SIGINT) is bsopt._early_signal:
     signal.signal(signal.SIGINT, signal.default_int_handler)
+if signal.getsignal(signal.SIGTERM) is bsopt._early_signal:
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def main() -> None:

@@ -30,8 +30,9 @@ from ballscrew_opt.files import (
 ROOT = Path(__file__).resolve().parents[1]
 
 # The child: signal itself (sys.argv[1]: SIGINT or SIGTERM) when the n-th call
-# (sys.argv[3]) of sys.argv[2] (`mkstemp`, `mkdtemp`, `rename`, `shutdown`) returns;
-# then run `bsopt` on the rest of the arguments through the console script's main().
+# (sys.argv[3]) of sys.argv[2] (`mkstemp`, `mkdtemp`, `rename`, `shutdown`) returns,
+# or (`import-files`) while ballscrew_opt.files is being imported; then run `bsopt`
+# on the rest of the arguments through the console script's main().
 CHILD = textwrap.dedent("""
     import os, signal, sys, tempfile, threading
     signum = getattr(signal, sys.argv[1])
@@ -55,6 +56,18 @@ CHILD = textwrap.dedent("""
         os.rename = after(os.rename)
     elif what == "shutdown":  # the interpreter's wait for threads, after the run
         threading._shutdown = after(threading._shutdown)
+    elif what == "import-files":  # while ballscrew_opt.files is half imported
+        import builtins
+        plain_import = builtins.__import__
+
+        def hooked(name, *args, **kwargs):
+            files = sys.modules.get("ballscrew_opt.files")
+            if files is not None and not hasattr(files, "remove_temporaries") and not calls[0]:
+                calls[0] = 1
+                os.kill(os.getpid(), signum)
+            return plain_import(name, *args, **kwargs)
+
+        builtins.__import__ = hooked
     if "report" in sys.argv[4:]:  # no minute of work: a few small files
         import ballscrew_opt.report.writer as writer
         writer.collect = lambda *a, **k: None
@@ -125,6 +138,25 @@ def test_a_signal_while_the_finished_process_exits_changes_nothing(tmp_path, sig
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == f"wrote {out}\n"
     assert out.exists() and _temporaries(tmp_path) == []
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_file_module_is_imported_is_handled(tmp_path, sig):
+    # Before: AttributeError "partially initialized module 'ballscrew_opt.files' has no
+    # attribute 'hold_signal'" from the handler, a traceback and exit 1.
+    proc = _run(sig, "import-files", 0, "solve", "-m", "exact", "--export",
+                str(tmp_path / "plan.json"))
+    _interrupted(proc, sig)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sigterm_while_bsopt_imports_is_one_line_exit_143():
+    # Before: killed by SIGTERM (exit -15) without a word; Ctrl-C there gave 130 already.
+    child = ("import os, signal, time\nimport bsopt\n"
+             "os.kill(os.getpid(), signal.SIGTERM)\ntime.sleep(30)\n")
+    proc = subprocess.run([sys.executable, "-c", child], cwd=ROOT, capture_output=True,
+                          text=True, timeout=60)
+    _interrupted(proc, "SIGTERM")
 
 
 # --- the registry and the held sections, in this process -------------------------------
