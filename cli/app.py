@@ -363,4 +363,10 @@ if signal.getsignal(signal.SIGTERM) is bsopt._early_signal:
 def main() -> None:
     """Entry point of the `bsopt` console script."""
     _console[0] = True
+    # Until the run's own handlers (typer builds the commands first, tens of ms): one
+    # line and 130 or 143, as during the imports (cli/__init__.py).
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, bsopt._early_signal)
+    if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, bsopt._early_signal)
     app()

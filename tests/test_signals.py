@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # or (`import-files`) while ballscrew_opt.files is being imported; then run `bsopt`
 # on the rest of the arguments through the console script's main().
 CHILD = textwrap.dedent("""
+    import bsopt  # first, as in the console script
     import os, signal, sys, tempfile, threading
     signum = getattr(signal, sys.argv[1])
     what, n = sys.argv[2], int(sys.argv[3])
@@ -56,6 +57,9 @@ CHILD = textwrap.dedent("""
         os.rename = after(os.rename)
     elif what == "shutdown":  # the interpreter's wait for threads, after the run
         threading._shutdown = after(threading._shutdown)
+    elif what == "build":  # typer builds the commands, before the run's handlers
+        import typer.main
+        typer.main.get_command = after(typer.main.get_command)
     elif what == "import-files":  # while ballscrew_opt.files is half imported
         import builtins
         plain_import = builtins.__import__
@@ -157,6 +161,16 @@ def test_sigterm_while_bsopt_imports_is_one_line_exit_143():
     proc = subprocess.run([sys.executable, "-c", child], cwd=ROOT, capture_output=True,
                           text=True, timeout=60)
     _interrupted(proc, "SIGTERM")
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_before_the_run_s_handlers_is_one_line(tmp_path, sig):
+    # After the imports, while typer builds the commands (before: SIGTERM killed the
+    # process without a word, exit -15).
+    proc = _run(sig, "build", 1, "solve", "-m", "exact", "--export",
+                str(tmp_path / "plan.json"))
+    _interrupted(proc, sig)
+    assert list(tmp_path.iterdir()) == []
 
 
 # --- the registry and the held sections, in this process -------------------------------
