@@ -27,7 +27,7 @@ a measurement) and, unless ``-o`` says otherwise, writes to a temporary file so
 that benchmarks/results.json is not replaced by quick numbers.
 
 Run:  .venv/bin/python benchmarks/run_all.py                  # the measurement
-      .venv/bin/python benchmarks/run_all.py --quick -o /tmp/results.json
+      .venv/bin/python benchmarks/run_all.py --quick -o results-quick.json
       .venv/bin/python benchmarks/run_all.py --live-previous  # previous numbers live
       .venv/bin/python benchmarks/run_all.py --from-json FILE -o OUT   # re-derive the table
 Options: --only NAME ... (keeps the other benchmarks' figures of the output file).

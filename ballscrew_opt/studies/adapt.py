@@ -799,8 +799,6 @@ def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
     -------
     Audit
     """
-    import dataclasses as _dc
-
     from ballscrew_opt.identification.log import identification_bound
     from ballscrew_opt.simulation.plant import MONTE_CARLO_FREQUENCY_BAND_HZ
 
@@ -812,7 +810,7 @@ def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
     test, owner = box_test_plants(problem, boxes, points, list(cases), separate=separate,
                                   seed=seed + 1)
     sinus = test.sinusoid_amplitude != 0
-    test = _dc.replace(
+    test = dataclasses.replace(
         test, sinusoid_frequency_hz=np.where(
             sinus, rng.uniform(*MONTE_CARLO_FREQUENCY_BAND_HZ, test.size), 0.0),
         sinusoid_phase_rad=rng.uniform(0.0, 2.0 * math.pi, test.size))
