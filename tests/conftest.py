@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ballscrew_opt import load_problem
@@ -51,3 +52,23 @@ u_max = 5.0
 c = 7.3787
 sample_time_s = 0.905e-3
 """
+
+
+def exact_held_positions(beta, alpha, drive, ts, theta0=0.0, omega0=0.0):
+    """theta at the samples of beta theta'' + alpha theta' = drive_k, each held over a
+    sample of ts s, from (theta0, omega0): the exact solution (alpha > 0), shape (N + 1,).
+
+    The independent reference of the simulator's RK4 in tests that feed it the
+    simulator's own applied inputs.
+    """
+    import math
+
+    k = alpha / beta
+    e = math.exp(-k * ts)
+    th, om, out = float(theta0), float(omega0), [float(theta0)]
+    for dk in drive:
+        v_inf = dk / alpha
+        th = th + v_inf * ts + (om - v_inf) * (1.0 - e) / k
+        om = v_inf + (om - v_inf) * e
+        out.append(th)
+    return np.array(out)

@@ -9,7 +9,6 @@ a held drive: 1e-9 of the stroke is far above its error, ~1e-13 here); the scala
 corner +D held asks 5.0257 V, the adversary 5.0253 V; the certificate runs both.)
 """
 
-import math
 
 import numpy as np
 import pytest
@@ -19,6 +18,7 @@ from ballscrew_opt.planning.exact import solve_exact
 from ballscrew_opt.problem_io import load_problem
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate
 from ballscrew_opt.simulation.plant import make_plants
+from tests.conftest import exact_held_positions
 
 
 @pytest.fixture(scope="module")
@@ -28,19 +28,6 @@ def rig():
 
 def _law(problem):
     return ImprovedGSMC.from_problem(problem, solve_exact(problem).trajectory)
-
-
-def _exact_held(beta, alpha, u, ts):
-    """theta at the samples of beta theta'' + alpha theta' = u_k held, from rest."""
-    k = alpha / beta
-    e = math.exp(-k * ts)
-    th, om, out = 0.0, 0.0, [0.0]
-    for uk in u:
-        v_inf = uk / alpha
-        th = th + v_inf * ts + (om - v_inf) * (1.0 - e) / k
-        om = v_inf + (om - v_inf) * e
-        out.append(th)
-    return np.array(out)
 
 
 def test_opposing_plant_is_the_held_adversary(rig):
@@ -56,7 +43,7 @@ def test_opposing_plant_is_the_held_adversary(rig):
     h = run.history
     for i in (0, 2):
         u = h.u_applied[:, i]
-        ref = _exact_held(plants.beta[i], plants.alpha[i], u - d * np.sign(u), ts)
+        ref = exact_held_positions(plants.beta[i], plants.alpha[i], u - d * np.sign(u), ts)
         err = np.max(np.abs(h.theta_rad[:, i] - ref))
         assert err <= 1e-9 * abs(rig.move.distance_rad), err
     alone = simulate(law, plants.subset([2]), opts, tolerance_rad=1e-3, history="all")

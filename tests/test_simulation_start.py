@@ -8,7 +8,6 @@ scalar path (one plant) and the batched one agree (1e-12 of the stroke); a zero 
 is the default start.
 """
 
-import math
 
 import numpy as np
 import pytest
@@ -18,18 +17,7 @@ from ballscrew_opt.planning.exact import solve_exact
 from ballscrew_opt.problem_io import load_problem
 from ballscrew_opt.simulation.batch import SimulationOptions, simulate
 from ballscrew_opt.simulation.plant import make_plants
-
-
-def _exact_held(beta, alpha, drive, ts, th, om):
-    k = alpha / beta
-    e = math.exp(-k * ts)
-    out = [th]
-    for dk in drive:
-        v_inf = dk / alpha
-        th = th + v_inf * ts + (om - v_inf) * (1.0 - e) / k
-        om = v_inf + (om - v_inf) * e
-        out.append(th)
-    return np.array(out)
+from tests.conftest import exact_held_positions
 
 
 def test_start_off_the_plan():
@@ -51,7 +39,7 @@ def test_start_off_the_plan():
     for i in range(3):
         u = h.u_applied[:, i]
         extra = -d if i == 0 else (-d * np.sign(u) if i == 2 else 0.0)
-        ref = _exact_held(plants.beta[i], plants.alpha[i], u + extra, ts, th0[i], om0[i])
+        ref = exact_held_positions(plants.beta[i], plants.alpha[i], u + extra, ts, th0[i], om0[i])
         assert np.max(np.abs(h.theta_rad[:, i] - ref)) <= 1e-9 * stroke
     alone = simulate(law, plants.subset([1]), opts, history="all", start_rad=th0[1],
                      start_rad_s=om0[1])
