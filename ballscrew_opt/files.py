@@ -249,15 +249,21 @@ def _quote(path: Path | str) -> str:
     return repr(str(path))
 
 
+def _new_temporary(folder: Path, option: str, shown: Path) -> tuple[int, str]:
+    """A new ``.bsopt-PID-*.tmp`` in ``folder`` (its descriptor and name), or one line
+    naming ``option`` when the folder takes no file. Call it inside deferred_signals()."""
+    try:
+        return tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-", suffix=".tmp",
+                                dir=folder)
+    except OSError as exc:
+        raise SpecError(f"{option} {_quote(shown)}: cannot write in folder "
+                        f"{_quote(folder)} ({exc.strerror or exc})") from None
+
+
 def _probe_folder(folder: Path, option: str, shown: Path) -> None:
     """SpecError unless a file can be created in ``folder`` (created and removed)."""
     with deferred_signals():  # created and removed as one step: never left by a signal
-        try:
-            handle, name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-",
-                                            suffix=".tmp", dir=folder)
-        except OSError as exc:
-            raise SpecError(f"{option} {_quote(shown)}: cannot write in folder "
-                            f"{_quote(folder)} ({exc.strerror or exc})") from None
+        handle, name = _new_temporary(folder, option, shown)
         os.close(handle)
         with contextlib.suppress(OSError):
             os.unlink(name)
@@ -415,12 +421,7 @@ def write_new_bytes(path: str | Path, data: bytes, option: str = "--write",
     folder = file.parent if str(file.parent) else Path(".")
     remove_stale_temporaries(folder)
     with deferred_signals():  # created and registered as one step (a signal removes it)
-        try:
-            handle, tmp_name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-",
-                                                suffix=".tmp", dir=folder)
-        except OSError as exc:
-            raise SpecError(f"{option} {_quote(shown)}: cannot write in {_quote(folder)} "
-                            f"({exc.strerror or exc})") from None
+        handle, tmp_name = _new_temporary(folder, option, shown)
         register_temporary(tmp_name)
         tmp = Path(tmp_name)
     try:

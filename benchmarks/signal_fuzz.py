@@ -124,16 +124,22 @@ class Calibration:
     spans: list[float]  # from its appearance to the end of the last one within 50 ms
 
 
+def _launch(args, name: str, is_dir: bool, folder: Path):
+    """Prepare ``folder``, watch it and start the command: (watch, start time, process)."""
+    _prepare(folder, name, is_dir)
+    watch = Watch(folder)
+    start = time.monotonic()
+    proc = subprocess.Popen(_argv(args, folder), cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    return watch, start, proc
+
+
 def calibrate(command: str) -> Calibration:
     """One unsignalled run: its wall time and the temporaries' lifetimes (s)."""
     args, name, is_dir = COMMANDS[command]
     with tempfile.TemporaryDirectory(prefix="bsopt-sigfuzz-") as tmp:
         folder = Path(tmp)
-        _prepare(folder, name, is_dir)
-        watch = Watch(folder)
-        start = time.monotonic()
-        proc = subprocess.Popen(_argv(args, folder), cwd=ROOT, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, text=True)
+        watch, start, proc = _launch(args, name, is_dir, folder)
         born: dict[str, tuple[float, int]] = {}  # name -> (when, index in lifetimes)
         lifetimes: list[float] = []
         appeared_at: list[float] = []
@@ -181,11 +187,7 @@ def one_run(command: str, cal: Calibration, rng: random.Random) -> Outcome:
     mode = "window" if roll < 0.70 and cal.lifetimes else "tail" if roll < 0.85 else "uniform"
     with tempfile.TemporaryDirectory(prefix="bsopt-sigfuzz-") as tmp:
         folder = Path(tmp)
-        _prepare(folder, name, is_dir)
-        watch = Watch(folder)
-        start = time.monotonic()
-        proc = subprocess.Popen(_argv(args, folder), cwd=ROOT, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, text=True)
+        watch, start, proc = _launch(args, name, is_dir, folder)
         sent = present = False
         sent_at = float("nan")
         if mode == "window":

@@ -145,10 +145,17 @@ def test_a_signal_while_the_finished_process_exits_changes_nothing(tmp_path, sig
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
-def test_a_signal_while_the_file_module_is_imported_is_handled(tmp_path, sig):
-    # Before: AttributeError "partially initialized module 'ballscrew_opt.files' has no
-    # attribute 'hold_signal'" from the handler, a traceback and exit 1.
-    proc = _run(sig, "import-files", 0, "solve", "-m", "exact", "--export",
+@pytest.mark.parametrize("hook, count", [
+    # while ballscrew_opt.files is imported (before: AttributeError "partially
+    # initialized module 'ballscrew_opt.files' has no attribute 'hold_signal'" from the
+    # handler, a traceback and exit 1)
+    ("import-files", 0),
+    # after the imports, while typer builds the commands (before: SIGTERM killed the
+    # process without a word, exit -15)
+    ("build", 1),
+])
+def test_a_signal_before_the_run_s_handlers_is_one_line(tmp_path, sig, hook, count):
+    proc = _run(sig, hook, count, "solve", "-m", "exact", "--export",
                 str(tmp_path / "plan.json"))
     _interrupted(proc, sig)
     assert list(tmp_path.iterdir()) == []
@@ -161,16 +168,6 @@ def test_sigterm_while_bsopt_imports_is_one_line_exit_143():
     proc = subprocess.run([sys.executable, "-c", child], cwd=ROOT, capture_output=True,
                           text=True, timeout=60)
     _interrupted(proc, "SIGTERM")
-
-
-@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
-def test_a_signal_before_the_run_s_handlers_is_one_line(tmp_path, sig):
-    # After the imports, while typer builds the commands (before: SIGTERM killed the
-    # process without a word, exit -15).
-    proc = _run(sig, "build", 1, "solve", "-m", "exact", "--export",
-                str(tmp_path / "plan.json"))
-    _interrupted(proc, sig)
-    assert list(tmp_path.iterdir()) == []
 
 
 # --- the registry and the held sections, in this process -------------------------------
