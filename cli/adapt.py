@@ -97,7 +97,8 @@ def adapt(
     beta: Annotated[float | None, typer.Option(help="True beta of the nominal plant.")] = None,
     alpha: Annotated[float | None, typer.Option(help="True alpha of the nominal plant.")] = None,
     disturbance: Annotated[
-        str, typer.Option(help="Nominal plant's d: none, constant, sinusoid, random, coulomb.")
+        str, typer.Option(help="Nominal plant's d: none, constant, sinusoid, random, coulomb,"
+                               " opposing (-D sgn u).")
     ] = "none",
     setting: Annotated[
         str, typer.Option(help="Controller setting: problem ([controller] and "

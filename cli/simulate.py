@@ -91,7 +91,8 @@ def simulate(
     n: CountOption = 1000,
     seed: SeedOption = 0,
     disturbance: Annotated[
-        str, typer.Option(help="Nominal plant's d: none, constant, sinusoid, random, coulomb.")
+        str, typer.Option(help="Nominal plant's d: none, constant, sinusoid, random, coulomb,"
+                               " opposing (-D sgn u).")
     ] = "none",
     beta: Annotated[float | None, typer.Option(help="True beta of the nominal plant.")] = None,
     alpha: Annotated[float | None, typer.Option(help="True alpha of the nominal plant.")] = None,

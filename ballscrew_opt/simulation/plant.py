@@ -365,24 +365,26 @@ class PlantSet:
         )
 
 
-def _disturbance_row(kind: str, level: float, frequency_hz: float = VERTEX_SINUSOID_HZ) -> dict:
-    row = dict(constant=0.0, amp=0.0, freq=0.0, phase=0.0, rnd=0.0, coul=0.0, opp=0.0)
-    if kind == "none":
-        pass
-    elif kind == "constant":
-        row["constant"] = level
-    elif kind == "sinusoid":
-        row["amp"], row["freq"] = level, frequency_hz
-    elif kind == "random":
-        row["rnd"] = abs(level)
-    elif kind == "coulomb":
-        row["coul"] = abs(level)
-    elif kind == "opposing":
-        row["opp"] = abs(level)
-    else:
+def _disturbance_columns(kinds, levels, frequencies_hz) -> dict:
+    """The disturbance columns of plants of ``kinds`` at ``levels`` (arrays, shape (n,)).
+
+    constant: d = level; sinusoid: level sin(2 pi f t) at ``frequencies_hz``; random,
+    coulomb and opposing: |level|; none: nothing. Unknown kinds: SpecError.
+    """
+    kind = np.asarray(kinds, dtype=object).reshape(-1)
+    level = np.asarray(levels, dtype=float).reshape(-1)
+    unknown = sorted(set(kind.tolist()) - set(ALL_DISTURBANCE_KINDS))
+    if unknown:
         valid = ", ".join(ALL_DISTURBANCE_KINDS)
-        raise SpecError(f"`disturbance` ({kind!r}) must be one of: {valid}")
-    return row
+        raise SpecError(f"`disturbance` ({unknown[0]!r}) must be one of: {valid}")
+
+    def where(name, value):
+        return np.where(kind == name, value, 0.0)
+
+    return dict(constant=where("constant", level), amp=where("sinusoid", level),
+                freq=where("sinusoid", np.asarray(frequencies_hz, dtype=float)),
+                rnd=where("random", np.abs(level)), coul=where("coulomb", np.abs(level)),
+                opp=where("opposing", np.abs(level)))
 
 
 def make_plants(
@@ -399,10 +401,10 @@ def make_plants(
     n = len(beta)
     frequencies_hz = [VERTEX_SINUSOID_HZ] * n if frequencies_hz is None else frequencies_hz
     phases_rad = [0.0] * n if phases_rad is None else phases_rad
-    rows = [
-        _disturbance_row(k, lv, f) for k, lv, f in zip(kinds, levels, frequencies_hz, strict=True)
-    ]
-    col = lambda key: np.array([r[key] for r in rows], dtype=float)  # noqa: E731
+    if not (len(kinds) == len(levels) == len(frequencies_hz) == n):
+        raise SpecError(f"plant lists must have {n} entries each (kinds, levels, frequencies)")
+    columns = _disturbance_columns(kinds, levels, frequencies_hz)
+    col = columns.__getitem__
     coulomb = col("coul")
     if friction is not None:
         coulomb = coulomb + np.asarray(friction, dtype=float)
@@ -523,7 +525,7 @@ def monte_carlo_plants(problem: Problem, n: int, seed: int = 0) -> PlantSet:
     levels = rng.uniform(0.0, p.disturbance_max, n) * rng.choice([-1.0, 1.0], n)
     freqs = rng.uniform(*MONTE_CARLO_FREQUENCY_BAND_HZ, n)
     phases = rng.uniform(0.0, 2.0 * math.pi, n)
-    # the columns make_plants builds row by row (_disturbance_row), as arrays
+    # the columns make_plants builds (_disturbance_columns), drawn here
     is_kind = {name: kind == i for i, name in enumerate(DISTURBANCE_KINDS)}
     zero = np.zeros(n)
     return PlantSet(
