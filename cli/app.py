@@ -236,36 +236,52 @@ class BsoptGroup(TyperGroup):
                 result = super().main(*args, **kwargs)
             finally:
                 _running[0] = False
-        except NoArgsIsHelpError as exc:  # bare `bsopt`: the help is the message
-            help_text = exc.format_message()  # typer's rich help prints itself, returns ""
-            if help_text:
-                typer.echo(help_text)
-            return EXIT_BAD_INPUT
-        except typer.TyperException as exc:  # click's usage errors (typer vendors click)
-            return _fail(exc.format_message().replace("\n", " "), EXIT_BAD_INPUT)
-        except typer.Abort:
-            return _fail("aborted", 1)
-        except InfeasibleError as exc:
-            return _fail(f"infeasible: {exc}", EXIT_INFEASIBLE)
-        except SolverError as exc:
-            return _fail(f"solver failure: {exc}", EXIT_SOLVER_FAILURE)
-        except BsoptError as exc:
-            from bsopt.common import flag_wording
-
-            return _fail(flag_wording(str(exc)), EXIT_BAD_INPUT)
-        except MemoryError as exc:  # a request too big for the free memory: a bad input
-            return _fail(_out_of_memory(exc), EXIT_BAD_INPUT)
-        except (_Interrupted, KeyboardInterrupt) as exc:
-            signum = getattr(exc, "signum", _received[-1] if _received else signal.SIGINT)
-            return _interrupted(signum)
-        except _BrokenPipe:
-            _quiet_stdout()
-            return EXIT_BROKEN_PIPE
+        except BaseException as exc:
+            done = isinstance(exc, _BrokenPipe) or (isinstance(exc, SystemExit)
+                                                    and exc.code in (0, None))
+            if _received and not done:
+                # The signal came first: whatever ended the run after it (a library's
+                # import cut in half, then an AttributeError; an error raised by the
+                # clean-up it started; a library's own exit) is the signal's doing.
+                return _interrupted(_received[-1])
+            return _exit_code_of(exc)
         if result == 130 or _received:
             # 130: typer's answer to a KeyboardInterrupt while parsing. A signal a
             # library swallowed (IPOPT stops and returns) still ends the run.
             return _interrupted(_received[-1] if _received else signal.SIGINT)
         return result if isinstance(result, int) else 0
+
+
+def _exit_code_of(error: BaseException) -> int:
+    """The exit code of a run that raised ``error`` (printing its one line); errors
+    that are not the user's (a bug) are raised again."""
+    try:
+        raise error
+    except NoArgsIsHelpError as exc:  # bare `bsopt`: the help is the message
+        help_text = exc.format_message()  # typer's rich help prints itself, returns ""
+        if help_text:
+            typer.echo(help_text)
+        return EXIT_BAD_INPUT
+    except typer.TyperException as exc:  # click's usage errors (typer vendors click)
+        return _fail(exc.format_message().replace("\n", " "), EXIT_BAD_INPUT)
+    except typer.Abort:
+        return _fail("aborted", 1)
+    except InfeasibleError as exc:
+        return _fail(f"infeasible: {exc}", EXIT_INFEASIBLE)
+    except SolverError as exc:
+        return _fail(f"solver failure: {exc}", EXIT_SOLVER_FAILURE)
+    except BsoptError as exc:
+        from bsopt.common import flag_wording
+
+        return _fail(flag_wording(str(exc)), EXIT_BAD_INPUT)
+    except MemoryError as exc:  # a request too big for the free memory: a bad input
+        return _fail(_out_of_memory(exc), EXIT_BAD_INPUT)
+    except (_Interrupted, KeyboardInterrupt) as exc:
+        signum = getattr(exc, "signum", _received[-1] if _received else signal.SIGINT)
+        return _interrupted(signum)
+    except _BrokenPipe:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
 
 
 def _end_of_run(previous: dict) -> None:

@@ -237,39 +237,8 @@ def test_leftovers_of_a_killed_report_are_cleaned_by_the_next_run(tmp_path):
     assert (out / "report.md").read_text() == "# previous\n"  # put back where it was
 
 
-def _startup_s() -> float:
-    start = time.monotonic()
-    subprocess.run([PYTHON, "-c", "pass"], check=True)
-    return time.monotonic() - start
-
-
-def test_ctrl_c_early_and_late_is_one_line_exit_130():
-    # Python's own start-up (site, the editable-install finder: ~40 ms here) comes before
-    # any bsopt code and can still print a traceback; bsopt's imports come right after.
-    startup = _startup_s()
-    for delay in (0.05, 0.1, 0.2, 0.4, 0.8):
-        # N = 3000: at the default N the whole solve can end before the last signal
-        proc = subprocess.Popen([PYTHON, "-c", "from bsopt.app import main; main()",
-                                 "solve", "-m", "casadi", "-m", "convex", "-N", "3000"], cwd=ROOT,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        time.sleep(2 * startup + delay)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
-        assert proc.returncode == 130, (delay, err)
-        assert err.strip().splitlines() == ["bsopt: interrupted (SIGINT)"], (delay, err)
-
-
-def test_sigterm_mid_solve_is_one_line_exit_143():
-    # N = 3000 keeps the certificate busy for several seconds: at the default N it now
-    # ends about when the signal is sent (1.4 s), and a signal that lands while the
-    # finished process tears down is not the case under test.
-    proc = subprocess.Popen([PYTHON, "-c", "from bsopt.app import main; main()",
-                             "solve", "-m", "convex", "-N", "3000"], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    time.sleep(2 * _startup_s() + 1.0)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 143 and err == "bsopt: interrupted (SIGTERM)\n", err
+# A signal at each point of a solve (imports, IPOPT, the certificate): tests/test_signals.py,
+# each point hit exactly rather than after a sleep.
 
 
 # --- item 8: messages -----------------------------------------------------------------------

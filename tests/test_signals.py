@@ -72,6 +72,37 @@ CHILD = textwrap.dedent("""
             return plain_import(name, *args, **kwargs)
 
         builtins.__import__ = hooked
+    elif what.startswith(("import:", "swallow:")):  # as module NAME's import starts
+        kind, target = what.split(":")
+
+        class Hook:
+            def find_spec(self, name, path=None, target_module=None):
+                if name == target and not calls[0]:
+                    calls[0] = 1
+                    if kind == "import":
+                        os.kill(os.getpid(), signum)
+                    else:  # a library that swallows the signal, then fails half-made
+                        try:
+                            os.kill(os.getpid(), signum)
+                        except KeyboardInterrupt:
+                            pass
+                        raise AttributeError("partially initialized module")
+                return None
+
+        sys.meta_path.insert(0, Hook())
+    elif what == "ipopt":  # n/10 s into IPOPT's iterations (their C++ code runs)
+        import casadi
+        plain_nlpsol = casadi.nlpsol
+
+        def nlpsol(*args, **kwargs):
+            solver = plain_nlpsol(*args, **kwargs)
+
+            def solve(*a, **k):
+                threading.Timer(n / 10, os.kill, (os.getpid(), signum)).start()
+                return solver(*a, **k)
+            return solve
+
+        casadi.nlpsol = nlpsol
     if "report" in sys.argv[4:]:  # no minute of work: a few small files
         import ballscrew_opt.report.writer as writer
         writer.collect = lambda *a, **k: None
@@ -159,6 +190,33 @@ def test_a_signal_before_the_run_s_handlers_is_one_line(tmp_path, sig, hook, cou
                 str(tmp_path / "plan.json"))
     _interrupted(proc, sig)
     assert list(tmp_path.iterdir()) == []
+
+
+# The points of a run a Ctrl-C or a SIGTERM can meet, each hit exactly (they replace
+# tests that slept for a while and signalled: on a slow machine the signal landed
+# elsewhere, once inside cvxpy's import after the run's handlers had muted stderr, and a
+# half-imported module's error then ended the run with exit 1 and no word).
+SOLVE_BOTH = ("solve", "-m", "casadi", "-m", "convex", "-N", "3000")
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("what", [
+    "import:bsopt.solve",  # the command line's imports (the early handler)
+    "import:casadi",  # the command's first heavy import (the run's handler)
+    "import:cvxpy",  # after IPOPT has finished, as the certificate starts
+    "import:highspy",  # deep inside cvxpy's probes of its solvers
+    "swallow:cvxpy",  # a library swallows the signal, then fails half-imported
+])
+def test_a_signal_anywhere_in_a_solve_is_one_line(sig, what):
+    _interrupted(_run(sig, what, 1, *SOLVE_BOTH), sig)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_inside_ipopt_is_one_line(sig):
+    # 0.3 s into the iterations of N = 3000 (seconds of work): IPOPT catches the signal
+    # itself, stops and returns; the run still ends as interrupted.
+    _interrupted(_run(sig, "ipopt", 3, *SOLVE_BOTH), sig)
 
 
 def test_sigterm_while_bsopt_imports_is_one_line_exit_143():
