@@ -216,7 +216,9 @@ def check_end_fixity(name: str, key: str = "end_fixity") -> str:
     return name
 
 
-def critical_speed_rpm(root_diameter_m, length_m, end_fixity: str, safety=CRITICAL_SPEED_SAFETY):
+def critical_speed_rpm(root_diameter_m, length_m, end_fixity: str, safety=CRITICAL_SPEED_SAFETY,
+                       density_kg_m3=STEEL_DENSITY_KG_M3,
+                       young_modulus_pa=STEEL_YOUNG_MODULUS_PA):
     """Permissible speed from the shaft's first bending mode, rpm (THK A15 eq 7).
 
     N = safety * 60 lambda^2 / (2 pi L^2) * sqrt(E I / (rho A)),  I/A = d_r^2 / 16.
@@ -231,11 +233,16 @@ def critical_speed_rpm(root_diameter_m, length_m, end_fixity: str, safety=CRITIC
         One of :data:`END_FIXITY`.
     safety : float, default 0.8
         1.0 gives the critical speed itself.
+    density_kg_m3 : array_like, kg/m^3, default 7850 (steel)
+        Density rho of the shaft (a sizing spec's ``drive.screw_density_kg_m3``).
+    young_modulus_pa : array_like, Pa, default 2.06e11 (steel, THK A15)
+        Young's modulus E of the shaft.
     """
     lam = END_FIXITY[check_end_fixity(end_fixity)][0]
     d = np.asarray(root_diameter_m, dtype=float)
     length = np.asarray(length_m, dtype=float)
-    omega = lam**2 / length**2 * np.sqrt(STEEL_YOUNG_MODULUS_PA / STEEL_DENSITY_KG_M3) * d / 4.0
+    omega = lam**2 / length**2 * np.sqrt(np.asarray(young_modulus_pa, dtype=float)
+                                         / np.asarray(density_kg_m3, dtype=float)) * d / 4.0
     return safety * omega * 60.0 / (2 * math.pi)
 
 

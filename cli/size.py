@@ -66,7 +66,7 @@ PROGRESS_THRESHOLD = 20000
 TABLE_WIDTH = 150
 #: Short names of the speed checks for the narrow table.
 SPEED_NAMES = {"motor_speed": "motor", "critical_speed": "critical", "dn_value": "DN",
-               "linear_speed": "axis"}
+               "linear_speed": "axis", "rated_speed": "rated"}
 
 
 def _target_time(path: Path, target: float, json_output: bool) -> None:
@@ -316,6 +316,9 @@ def size(
         "ranking candidates",
         lambda progress: size_axis(spec, motors, screws, progress=progress),
         total=n_candidates, enabled=n_candidates > PROGRESS_THRESHOLD)
+    speed_warning = result.rated_speed_warning()
+    if speed_warning is not None:
+        typer.echo(f"bsopt: warning: {speed_warning}", err=True)
     problem = None
     if write_problem is not None and len(result.ranking):
         from ballscrew_opt.sizing.problem import candidate_index, problem_text

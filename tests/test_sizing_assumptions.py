@@ -55,7 +55,10 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         # issue 18: the guide friction force (none: mu m g, as before)
                         # and a motor or screw chosen beforehand (none: every one)
                         "load.guide_friction_force_n", "drive.motor_model",
-                        "drive.screw_model"}
+                        "drive.screw_model",
+                        # issue 20: the rated-speed rule (peak, the vendors') and
+                        # the hold rule (conservative: no friction credited)
+                        "margins.rated_speed_rule", "margins.hold_rule"}
     by_key = {a["key"]: a for a in assumptions(spec)}
     assert by_key["drive.inertia_tolerance"] == {
         "key": "drive.inertia_tolerance", "value": 0.2, "unit": "", "source": "spec"}

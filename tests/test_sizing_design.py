@@ -121,6 +121,11 @@ def test_optimal_lead_reports_the_bound():
 
 def test_smallest_motor_by_method_on_vertical_lift():
     spec = load_sizing_spec("problems/sizing_vertical_lift.toml")
+    # The paper's closed form is a triangle that knows no rated-speed cap: compare the
+    # two methods under the RMS rule (under the peak rule the triangle exceeds 3000 rpm
+    # for every candidate and the closed form accepts none).
+    spec = dataclasses.replace(spec, margins=dataclasses.replace(spec.margins,
+                                                                 rated_speed_rule="rms"))
     result = size_axis(spec, *load_catalogues())
     small = smallest_motor_by_method(result)
     # The time-optimal plan accepts a smaller motor than the paper's closed form.

@@ -45,7 +45,10 @@ TOY_SPEC = {
     "move": {"stroke_m": 0.2, "move_time_s": 0.5, "dwell_s": 0.0},
     "load": {"mass_min_kg": 10.0, "mass_max_kg": 10.0},
     "drive": {"screw_length_m": 0.5, "efficiency": 1.0},
-    "margins": {"load_factor_fw": 1.0, "static_safety_fs": 1.0, "torque_speed": "flat"},
+    # The hand numbers below predate issue 20: the rated speed is not a speed limit
+    # under the RMS rule (tests/test_sizing_vendor_rules.py checks the peak rule).
+    "margins": {"load_factor_fw": 1.0, "static_safety_fs": 1.0, "torque_speed": "flat",
+                "rated_speed_rule": "rms"},
 }
 
 

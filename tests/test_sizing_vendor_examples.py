@@ -177,3 +177,70 @@ def test_misumi_life_hours_example():
     # intermediate rounding, not a free margin.
     assert hours == pytest.approx(24824.0, rel=2e-4)
     assert l10_rev == pytest.approx((4400.0 / 300.0) ** 3 * 1e6, rel=1e-12)
+
+
+# --- THK vertical conveyance system (hold torque convention, issue 20) -------------
+def _thk_vertical(hold_rule: str):
+    import dataclasses
+
+    spec = load_sizing_spec(DATA / "thk_vertical_conveyance.toml")
+    spec = dataclasses.replace(spec, margins=dataclasses.replace(spec.margins,
+                                                                 hold_rule=hold_rule))
+    block = _evaluate_block(spec, candidate_grid(
+        load_catalogue(DATA / "thk_vertical_motor.csv"),
+        load_catalogue(DATA / "thk_vertical_screw.csv")), detail=True)
+    raw = block.pop("_phases")
+    phases = [(p["segment"], p["phase"], float(p["torque_nm"][0])) for p in raw]
+    regen = {(p["segment"], p["phase"]): float(p["regen_energy_j"][0]) for p in raw}
+    block["_regen"] = [regen]
+    return {k: v[0] for k, v in block.items()}, phases
+
+
+def test_thk_vertical_conveyance_with_thks_hold_rule():
+    col, phases = _thk_vertical("thk")
+    torque = {(seg, name): t for seg, name, t in phases}
+    # The acceptance of issue 20: T_s and T_rms within 0.5 % of the printed 0.658 N m
+    # and 0.743 N m. bsopt's g = 9.80665 (THK's 9.8) puts T_s 0.07 % above:
+    # (40 x 9.80665 - 20) x 0.01 / (2 pi 0.9) = 0.65831 N m.
+    t_s = torque[(2, "dwell servo")]
+    assert t_s == pytest.approx((40 * 9.80665 - 20) * 0.01 / (2 * math.pi * 0.9), rel=1e-12)
+    assert t_s == pytest.approx(0.658, rel=5e-3)
+    assert col["rms_torque_nm"] == pytest.approx(0.743, rel=5e-3)
+    # Each printed phase torque: J = 5e-5 + 3.121e-5 (screw, rho 7850) + 50 (0.01/2pi)^2
+    # = 2.079e-4 kg m^2 (THK prints 1.58e-4 for screw + load), alpha = 2 pi 1800 / 60 /
+    # 0.2 = 942.5 rad/s^2, J alpha = 0.1959 N m, which THK rounds to T3 = 0.2 before
+    # adding it to T1 = 0.9019 (printed 0.9) and T2 = 0.8317 (printed 0.83): so each sum
+    # may differ from its print by the print's half digit (0.005) + the two roundings
+    # (0.0041 + 0.0019) = 0.011 N m.
+    assert _printed(col["load_inertia_kgm2"] * 1e4, 1.58, 0.01)
+    for key, printed in (((0, "accelerate"), 1.1), ((0, "constant speed"), 0.9),
+                         ((0, "decelerate"), 0.7), ((1, "accelerate"), 0.63),
+                         ((1, "constant speed"), 0.83), ((1, "decelerate"), 1.03)):
+        # bsopt signs torques in the forward (up) direction; THK prints the down
+        # stroke's torques, which hold the load back, as positive too: here all
+        # positive (gravity outweighs every down-stroke term).
+        assert abs(torque[key] - printed) <= 0.011, (key, torque[key])
+    assert col["cycle_time_s"] == pytest.approx(12.0, rel=1e-12)
+    # Regeneration's convention (issue 20 item 7), by hand: lowering at constant speed
+    # over 0.3 x 1.8 = 0.54 m the motor holds back (m g - f) = 50 x 9.80665 - 20 N; its
+    # torque carries 1/eta and the energy is multiplied by eta, so it returns F x =
+    # 470.33 x 0.54 = 253.98 J (no screw loss, no reverse efficiency).
+    regen = col["_regen"]
+    assert regen[(1, "constant speed")] == pytest.approx((50 * 9.80665 - 20) * 0.54, rel=1e-9)
+    assert regen[(0, "constant speed")] == 0.0  # lifting returns nothing
+
+
+def test_thk_vertical_conveyance_with_the_conservative_hold_rule():
+    # bsopt's default does not credit the guide friction while holding: T_s = m g l /
+    # (2 pi eta) = 40 x 9.80665 x 0.01 / (2 pi 0.9) = 0.69368 N m, 5.4 % above THK's; the
+    # RMS rises with it to 0.7638 N m, 2.8 % above THK's (hand: the six move phases
+    # sum T^2 t = 3.342 N^2 m^2 s, + 0.69368^2 x 7.6 = 3.657, over 12 s: sqrt(0.5833)).
+    col, phases = _thk_vertical("conservative")
+    t_s = next(t for seg, name, t in phases if name == "dwell servo")
+    assert t_s == pytest.approx(40 * 9.80665 * 0.01 / (2 * math.pi * 0.9), rel=1e-12)
+    thk, _ = _thk_vertical("thk")
+    t_s_thk = (40 * 9.80665 - 20) * 0.01 / (2 * math.pi * 0.9)
+    moves_sq = thk["rms_torque_nm"] ** 2 * 12.0 - t_s_thk**2 * 7.6  # the six move phases
+    assert col["rms_torque_nm"] == pytest.approx(math.sqrt((moves_sq + t_s**2 * 7.6) / 12.0),
+                                                 rel=1e-12)
+    assert col["rms_torque_nm"] == pytest.approx(0.7638, abs=2e-4)

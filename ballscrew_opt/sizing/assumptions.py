@@ -65,6 +65,8 @@ UNITS: dict[str, str] = {
     "margins.buckling_safety": "",
     "margins.objective": "",
     "margins.torque_speed": "",
+    "margins.rated_speed_rule": "",
+    "margins.hold_rule": "",
 }
 
 #: Keys whose zero default means "no uncertainty" (checked by :func:`uncertainty_warning`).

@@ -201,9 +201,9 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
         "disturbance_max": box["disturbance_max"],
         "constant_load_min": load_min,
         "constant_load_max": load_max,
-        # Holding at rest: the external force and the load's largest pull (command, N m).
-        "hold_torque": (physics.force_to_torque_nm(load.external_force_n, lead, drive.efficiency)
-                        / gain_min + np.maximum(load_max, -load_min)),
+        # Holding at rest (command, N m): the external force and the load's largest
+        # pull; under margins.hold_rule = "thk" the guide friction helps (not below 0).
+        "hold_torque": hold_torque_nm(spec, lead, m_hi, load_min, load_max),
         "inertia_min_kgm2": box["inertia_min_kgm2"],
         "inertia_max_kgm2": box["inertia_max_kgm2"],
         "damping_min_nms_rad": box["damping_min_nms_rad"] + np.zeros_like(lead),
@@ -214,6 +214,24 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
         "axial_force_const_n": np.full_like(lead, const_force),
         "distance_rad": spec.move.stroke_m * 2.0 * math.pi / lead,
     }
+
+
+def hold_torque_nm(spec: SizingSpec, lead_m, mass_max_kg, load_min, load_max) -> np.ndarray:
+    """Command torque of a servo-held dwell, N m (``margins.hold_rule``), vectorised.
+
+    ``conservative``: T_s = F_ext l / (2 pi eta g_min) + max(L_max, -L_min), L the
+    constant load of :func:`ballscrew_opt.axis.gravity_load` (already per unit
+    command): (m g + F_ext) l / (2 pi eta g_min) on a vertical axis. ``thk``: the guide
+    friction f helps, (max(m g - f, 0) + F_ext) l / (2 pi eta g_min) (THK's vertical
+    example prints T_s = (m g - f) l / (2 pi eta)).
+    """
+    load, drive = spec.load, spec.drive
+    gain_min = 1.0 - drive.torque_gain_tolerance
+    per_newton = physics.force_to_torque_nm(1.0, lead_m, drive.efficiency) / gain_min
+    gravity = np.maximum(load_max, -load_min)
+    if spec.margins.hold_rule == "thk":
+        gravity = np.maximum(gravity - load.guide_friction_n(mass_max_kg) * per_newton, 0.0)
+    return load.external_force_n * per_newton + gravity
 
 
 #: Ball-centre diameter estimated where a screw row lacks ``ball_centre_diameter_m``:
@@ -233,13 +251,16 @@ def speed_limits(spec: SizingSpec, c: Candidates) -> dict[str, np.ndarray]:
     """Each speed allowance in rad/s, and their minimum ``velocity_limit_rad_s``.
 
     The critical speed uses ``drive.critical_speed_length_m`` and its fixity (falling
-    back to the overall length and ``end_fixity``); the DN limit the ball-centre
-    diameter (:func:`ball_centre_diameter_m`).
+    back to the overall length and ``end_fixity``) and the shaft's density
+    ``drive.screw_density_kg_m3``; the DN limit the ball-centre diameter
+    (:func:`ball_centre_diameter_m`). With ``margins.rated_speed_rule = "peak"``
+    (Yaskawa, THK: the running speed must not exceed the rated speed) the motor's
+    rated speed is one of the allowances, so the plan never runs above it.
     """
     drive = spec.drive
     critical_rpm = physics.critical_speed_rpm(
         c["root_diameter_m"], drive.critical_span_m, drive.critical_end_fixity,
-        spec.margins.critical_speed_safety,
+        spec.margins.critical_speed_safety, density_kg_m3=drive.screw_density_kg_m3,
     )
     d_m, _ = ball_centre_diameter_m(c)
     limits = {
@@ -248,9 +269,11 @@ def speed_limits(spec: SizingSpec, c: Candidates) -> dict[str, np.ndarray]:
         "dn_value": c["dn_limit_mm_rpm"] / (d_m * 1e3) * RPM_TO_RAD_S,
         "linear_speed": spec.drive.max_linear_speed_m_s * 2.0 * math.pi / c["lead_m"],
     }
+    if spec.margins.rated_speed_rule == "peak":
+        limits["rated_speed"] = c["rated_speed_rpm"] * RPM_TO_RAD_S
+    names = np.array(list(limits))
     stacked = np.vstack(list(limits.values()))
     limits["velocity_limit_rad_s"] = stacked.min(axis=0)
-    names = np.array(list(limits)[:4])
     limits["binding_speed_limit"] = names[stacked.argmin(axis=0)]
     return limits
 
@@ -471,6 +494,10 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
             torque = (j_max * alpha + t_ext) / gain_min
             force = m_hi * alpha * to_linear + f_ext
             energy = torque * gain_min * s * rev * 2 * math.pi  # mechanical work of the motor
+            # Returned energy: eta x the motor's negative work. The load-force part of
+            # the torque is F l / (2 pi eta), so it returns F x (no screw loss, no reverse
+            # efficiency); the inertia part is reduced by eta. Motor and drive losses are
+            # not deducted: an upper bound (issue 20 item 7; the sheet says the same).
             regen = np.maximum(-energy, 0.0) * drive.efficiency
             seg_regen = seg_regen + regen
             peak_power = np.maximum(peak_power, np.abs(torque) * gain_min * v_peak)
@@ -560,7 +587,9 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "critical_speed": v_peak_max / sp["critical_speed"],
         "dn_value": v_peak_max / sp["dn_value"],
         "linear_speed": v_peak_max / sp["linear_speed"],
-        "rated_speed": rms_speed / (c["rated_speed_rpm"] * RPM_TO_RAD_S),
+        # The vendors' rule (peak, the default) or the thermal RMS reading (rms).
+        "rated_speed": (v_peak_max if m.rated_speed_rule == "peak" else rms_speed)
+        / (c["rated_speed_rpm"] * RPM_TO_RAD_S),
         "buckling": f_max / buckling,
         "static_load": m.static_safety_fs * f_max / c["static_load_rating_n"],
         "life": m.life_required_h / life_h,
@@ -605,6 +634,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "buckling_load_n": buckling,
         "life_h": life_h,
         "inertia_ratio": inertia_ratio,
+        # The servo-held dwells' torque (NaN when the cycle has none).
+        "hold_torque_nm": hold_torque + zero if hold_torque is not None else np.full(n, np.nan),
         "cycle_time_s": np.full(n, cycle_s),
         "regen_energy_per_braking_j": regen_event,
         "regen_energy_per_cycle_j": regen_total,

@@ -55,15 +55,18 @@ CHECK_DESCRIPTIONS = {
     "life": "required life / L10 life",
     "inertia_ratio": "load-to-motor inertia ratio (screw + coupling + max load mass reflected, "
                      "no rotor, no inertia tolerance) / guideline",
-    "rated_speed": "RMS speed over the cycle / motor rated speed (continuous duty)",
+    "rated_speed": "peak speed (margins.rated_speed_rule = peak, Yaskawa/THK) or RMS speed "
+                   "over the cycle (rms) / motor rated speed",
     "regen_energy": "regenerative energy of one braking move / drive absorption capacity",
     "regen_power": "average regenerative power over the cycle / braking resistor rating",
 }
 #: Speed checks sit at exactly 1 whenever the operating plan cruises at its limit
-#: (the smallest-torque plan uses all the speed it may), so the "margin" objective
-#: ranks by the other checks.
+#: (the smallest-torque plan uses all the speed it may; under the peak rated-speed
+#: rule the rated speed is one of the limits), so the "margin" objective ranks by
+#: the other checks.
 MARGIN_CHECKS = tuple(
-    c for c in CHECKS if c not in ("motor_speed", "critical_speed", "dn_value", "linear_speed")
+    c for c in CHECKS if c not in ("motor_speed", "critical_speed", "dn_value", "linear_speed",
+                                   "rated_speed")
 )
 
 
@@ -216,6 +219,27 @@ class SizingResult:
             message += (f"; nearest: {self.name(i)}, {number(self.columns[value][i], 4)} "
                         f"{what} against {number(self.columns[limit][i], 4)} {cap}")
         return message
+
+    def rated_speed_warning(self, i: int | None = None) -> str | None:
+        """Under ``margins.rated_speed_rule = "rms"``: the warning for a candidate (default:
+        the best) whose peak speed exceeds its rated speed (the peak rule, Yaskawa's and
+        THK's, would fail it), or None.
+        """
+        if self.spec.margins.rated_speed_rule != "rms":
+            return None
+        if i is None:
+            if not len(self.ranking):
+                return None
+            i = int(self.ranking[0])
+        peak = float(self.columns["peak_speed_rpm"][i])
+        rated = float(self.candidates["rated_speed_rpm"][i])
+        if peak <= rated * (1.0 + PASS_TOLERANCE):
+            return None
+        return (f"{self.name(i)} peaks at {number(peak, 4)} rpm, above its rated "
+                f"{number(rated, 4)} rpm ({number((peak / rated - 1) * 100, 3)} % over): it "
+                f"passes `margins.rated_speed_rule` = \"rms\" (RMS speed "
+                f"{number(float(self.columns['rms_speed_rpm'][i]), 4)} rpm), the peak rule "
+                "(Yaskawa, THK) would fail it")
 
     def require_feasible(self) -> SizingResult:
         """Self, or InfeasibleError naming the check that failed most often."""

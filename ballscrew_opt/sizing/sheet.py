@@ -24,6 +24,7 @@ from ballscrew_opt.sizing import physics
 from ballscrew_opt.sizing.assumptions import _source
 from ballscrew_opt.sizing.evaluate import BALL_CENTRE_ESTIMATE, RPM_TO_RAD_S, _evaluate_block
 from ballscrew_opt.sizing.result import CHECK_DESCRIPTIONS, CHECKS, PASS_TOLERANCE, SizingResult
+from ballscrew_opt.sizing.spec import HOLD_RULE_VENDORS
 
 #: Width of :func:`sheet_text`.
 SHEET_WIDTH = 80
@@ -60,7 +61,8 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
     dict
         ``rank, name, profile, motor, screw, cycle`` (one row per phase:
         ``segment, phase, duration_s, speed_rpm, axial_force_n, torque_nm,
-        regen_energy_j``) and ``checks``: a list of ``{"check", "formula",
+        revolutions, distance_m`` (signed, + forward), ``regen_energy_j``) and
+        ``checks``: a list of ``{"check", "formula",
         "inputs": [{"name", "value", "unit", "source"}], "result", "limit", "unit",
         "utilisation", "passes", "convention", "note"}`` in the order of
         :data:`ballscrew_opt.sizing.evaluate.CHECKS`.
@@ -118,9 +120,12 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
               [_spec_input(spec, "margins.rms_torque_safety", "RMS safety", ""),
                _derived("t_cycle cycle time", "s", col["cycle_time_s"]),
                _derived("T_rms", "N m", col["rms_torque_nm"]),
-               _cat("motor", mm, "rated_torque_nm", "T_rated", "N m", val["rated_torque_nm"])],
+               _cat("motor", mm, "rated_torque_nm", "T_rated", "N m", val["rated_torque_nm"]),
+               *_hold_inputs(spec, col, val, sm)],
               m.rms_torque_safety * col["rms_torque_nm"], val["rated_torque_nm"], "N m",
-              "effective torque (Yaskawa, THK A15 eq 54)", profile_note),
+              "effective torque (Yaskawa, THK A15 eq 54); servo-held dwells by "
+              f"margins.hold_rule = {m.hold_rule}: {HOLD_RULE_VENDORS[m.hold_rule]}",
+              profile_note),
         check("motor_speed", "peak motor speed over the motor's maximum speed",
               [_cat("motor", mm, "max_speed_rpm", "n_max", "rpm", val["max_speed_rpm"])],
               n_peak, val["max_speed_rpm"], "rpm", "catalogue"),
@@ -133,6 +138,9 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
                _spec_input(spec, "drive.critical_speed_fixity", "fixity", "",
                            drive.critical_end_fixity),
                _derived("lambda", "", lam, "THK A15 eq 7 table"),
+               _derived("E Young's modulus", "Pa", physics.STEEL_YOUNG_MODULUS_PA,
+                        "THK A15 (steel)"),
+               _spec_input(spec, "drive.screw_density_kg_m3", "rho shaft density", "kg/m^3"),
                _spec_input(spec, "margins.critical_speed_safety", "safety", "")],
               n_peak, col["critical_speed_rpm"], "rpm", "THK A15 eq (7); HIWIN 80 %",
               "" if drive.critical_speed_length_m is not None else
@@ -151,10 +159,7 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
               [_spec_input(spec, "drive.max_linear_speed_m_s", "axis speed limit", "m/s")],
               n_peak * RPM_TO_RAD_S * val["lead_m"] / (2 * math.pi),
               drive.max_linear_speed_m_s, "m/s", "spec"),
-        check("rated_speed", "RMS speed over the cycle over the rated speed (continuous duty)",
-              [_cat("motor", mm, "rated_speed_rpm", "n_rated", "rpm", val["rated_speed_rpm"])],
-              col["rms_speed_rpm"], val["rated_speed_rpm"], "rpm",
-              "continuous duty: the thermal speed (Yaskawa, Mitsubishi selection)"),
+        _rated_speed_check(check, spec, col, val, mm, util),
         check("buckling", "largest |axial load| over safety x N pi^2 E I / L^2, I = pi d_r^4/64, "
               "over the span from the nut to the thrust support",
               [_cat("screw", sm, "root_diameter_m", "d_r", "m", val["root_diameter_m"]),
@@ -193,12 +198,14 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
                     val["rotor_inertia_kgm2"])],
               col["inertia_ratio"], m.inertia_ratio_max, "",
               "load-to-motor ratio (Yaskawa, Panasonic, Mitsubishi)"),
-        check("regen_energy", "eta x sum max(0, -T omega dt) of the worst move over the drive's "
-              "absorption per braking",
+        check("regen_energy", "E = eta x sum over the phases of max(0, -T x 2 pi x rev), T "
+              "and rev of the phase table (the motor's negative work), of the worst move, over "
+              "the drive's absorption per braking",
               [_spec_input(spec, "drive.efficiency", "eta", "")],
               col["regen_energy_per_braking_j"], col["regen_energy_capacity_j"], "J",
-              "mechanical energy returned through the screw; motor losses not deducted "
-              "(safe side)",
+              "T's load-force part is F l / (2 pi eta), so times eta it returns F x: no screw "
+              "loss on the way back, no reverse efficiency; the inertia part is reduced by "
+              "eta; motor and drive losses not deducted (an upper bound, safe side)",
               "not checked: no capacity in the spec or the motor row"
               if math.isnan(col["regen_energy_capacity_j"]) else ""),
         check("regen_power", "regenerative energy per cycle / t_cycle over the braking "
@@ -214,12 +221,61 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
          "duration_s": float(p["duration_s"][0]),
          "speed_rpm": float(p["speed_rad_s"][0]) / RPM_TO_RAD_S,
          "axial_force_n": float(p["axial_force_n"][0]), "torque_nm": float(p["torque_nm"][0]),
+         "revolutions": float(p["revolutions"][0]),
+         "distance_m": float(p["revolutions"][0]) * val["lead_m"],
          "regen_energy_j": float(p["regen_energy_j"][0])}
         for p in block["_phases"]
     ]
     return {"rank": int(rank), "name": result.name(i), "profile": profile,
             "profile_note": profile_note, "motor": motor, "screw": screw,
             "peak_power_w": col["peak_power_w"], "cycle": cycle, "checks": checks}
+
+
+def _hold_inputs(spec, col, val, sm) -> list[dict]:
+    """The terms of a servo-held dwell's torque T_s (the dwell rows of the cycle), so
+    that T_s can be redone by hand: (m g [+-] f + F_ext) l / (2 pi eta g_min)."""
+    if not any(not seg.is_move and seg.hold == "servo" for seg in spec.segments()):
+        return []
+    load, drive = spec.load, spec.drive
+    vertical = load.orientation == "vertical"
+    m_hi = load.mass_max_kg
+    return [
+        _spec_input(spec, "load.mass_max_kg", "m held mass (dwell)", "kg"),
+        _derived("m g (vertical) held by the screw", "N",
+                 m_hi * physics.GRAVITY_M_S2 if vertical else 0.0),
+        _derived("f guide friction (credited under hold_rule thk)", "N",
+                 float(load.guide_friction_n(m_hi))),
+        _spec_input(spec, "load.external_force_n", "F_ext external force", "N"),
+        _cat("screw", sm, "lead_m", "l lead", "m", val["lead_m"]),
+        _spec_input(spec, "drive.efficiency", "eta", ""),
+        _derived("g_min = 1 - drive.torque_gain_tolerance", "",
+                 1.0 - drive.torque_gain_tolerance),
+        _spec_input(spec, "margins.hold_rule", "hold rule", ""),
+        _derived("T_s servo hold torque", "N m", col["hold_torque_nm"]),
+    ]
+
+
+def _rated_speed_check(check, spec, col, val, mm, util) -> dict:
+    """The rated-speed row under ``margins.rated_speed_rule`` (issue 20), vendor named."""
+    from ballscrew_opt.sizing.spec import RATED_SPEED_RULE_VENDORS
+
+    rule = spec.margins.rated_speed_rule
+    rated = val["rated_speed_rpm"]
+    inputs = [_cat("motor", mm, "rated_speed_rpm", "n_rated", "rpm", rated),
+              _spec_input(spec, "margins.rated_speed_rule", "rule", "")]
+    if rule == "peak":
+        return check("rated_speed", "peak (running) speed over the rated speed; the rated "
+                     "speed is one of the plan's speed limits", inputs,
+                     col["peak_speed_rpm"], rated, "rpm",
+                     f"peak: {RATED_SPEED_RULE_VENDORS['peak']}")
+    peak = col["peak_speed_rpm"]
+    note = (f"the peak {peak:.5g} rpm exceeds the rated {rated:.5g} rpm "
+            f"({(peak / rated - 1) * 100:.3g} % over): the peak rule (Yaskawa, THK) fails it"
+            if peak > rated * (1 + PASS_TOLERANCE) else "")
+    inputs.append(_derived("n_peak peak speed", "rpm", peak))
+    return check("rated_speed", "RMS speed over the cycle, sqrt(sum n^2 t / t_cycle), over the "
+                 "rated speed", inputs, col["rms_speed_rpm"], rated, "rpm",
+                 f"rms: {RATED_SPEED_RULE_VENDORS['rms']}", note)
 
 
 def _peak_torque_check(check, col, val, mm, profile, profile_note, util) -> dict:
@@ -275,11 +331,13 @@ def sheet_text(sheet: dict, width: int = SHEET_WIDTH) -> str:
     wrap(f"peak mechanical power {_fmt(sheet['peak_power_w'])} W")
     out.append("")
     out.append("Duty cycle (one row per phase; torque at the motor, signed)")
-    out.append(f"{'seg':>3} {'phase':<15} {'t s':>7} {'n rpm':>7} {'F_a N':>9} "
-               f"{'T N m':>8} {'regen J':>8}")
+    out.append("(n the phase's top speed; rev and x signed, + forward/up)")
+    out.append(f"{'seg':>3} {'phase':<15} {'t s':>7} {'n rpm':>7} {'rev':>7} {'x m':>7} "
+               f"{'F_a N':>9} {'T N m':>8} {'regen J':>8}")
     for p in sheet["cycle"]:
         out.append(f"{p['segment']:>3} {p['phase']:<15} {_fmt(p['duration_s']):>7} "
-                   f"{_fmt(p['speed_rpm']):>7} {_fmt(p['axial_force_n']):>9} "
+                   f"{_fmt(p['speed_rpm']):>7} {_fmt(p['revolutions']):>7} "
+                   f"{_fmt(p['distance_m']):>7} {_fmt(p['axial_force_n']):>9} "
                    f"{_fmt(p['torque_nm']):>8} {_fmt(p['regen_energy_j']):>8}")
     for k, c in enumerate(sheet["checks"], 1):
         out.append("")

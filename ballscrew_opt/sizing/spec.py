@@ -28,6 +28,28 @@ DEFAULT_SIZING_SPEC = "sizing_choi_son_rig.toml"
 OBJECTIVES = ("power", "time", "margin")
 #: How the peak-torque check treats speed (`margins.torque_speed`).
 TORQUE_SPEED_MODES = ("curve", "flat")
+#: How the rated-speed check reads the rated speed (`margins.rated_speed_rule`): "peak"
+#: (Yaskawa, THK: the running speed must not exceed the rated speed) or "rms" (the
+#: RMS speed over the cycle, a thermal reading; a peak above the rated speed warns).
+RATED_SPEED_RULES = ("peak", "rms")
+#: Who uses each rated-speed rule (the sheet prints it beside the rule).
+RATED_SPEED_RULE_VENDORS = {
+    "peak": "Yaskawa Sigma-II 11.1.1 and THK A15 'Selecting a Lead': running speed "
+            "<= rated speed",
+    "rms": "RMS speed over the cycle <= rated speed (a thermal reading, bsopt's rule "
+           "before issue 20; not the rule of Yaskawa's or THK's worked examples)",
+}
+#: How a servo-held dwell's torque treats the guide friction (`margins.hold_rule`):
+#: "conservative" (gravity and the external force, no friction credited: static
+#: friction may vanish under vibration) or "thk" (THK's vertical example: friction
+#: helps holding, (m g - f) l / (2 pi eta), not below 0, plus the external force).
+HOLD_RULES = ("conservative", "thk")
+HOLD_RULE_VENDORS = {
+    "conservative": "gravity + external force through the screw, the guide friction not "
+                    "credited (bsopt)",
+    "thk": "THK A15 'Examples of Selecting a Ball Screw', vertical conveyance: T_s = "
+           "(m g - f) l / (2 pi eta), the guide friction f helping",
+}
 #: Default motor encoder resolution, counts/rev (17 bit; see SizingDrive).
 DEFAULT_ENCODER_COUNTS_PER_REV = 2.0**17
 
@@ -442,6 +464,18 @@ class SizingMargins:
         or the documented default curve), the plan is planned under it and the RMS
         torque uses signed loads (friction opposing the motion); ``flat``: the
         check before the curve (peak torque at every speed, RMS of the envelope).
+    hold_rule : str
+        Torque of a dwell held by the servo (``hold = "servo"``): ``conservative``
+        (default) T_s = (m g + F_ext) l / (2 pi eta), the guide friction not credited;
+        ``thk`` (THK's vertical example) T_s = (max(m g - f, 0) + F_ext) l / (2 pi
+        eta), f the guide friction (``load.guide_friction_force_n`` or mu m g), m the
+        largest mass of ``[load]``.
+    rated_speed_rule : str
+        ``peak`` (default; Yaskawa, THK): the running (peak) speed must not exceed
+        the motor's rated speed, so the rated speed also caps the plan's speed
+        (``velocity_limit_rad_s``) and the check is n_peak / n_rated; ``rms``: the
+        RMS speed over the cycle over the rated speed (the rule before issue 20);
+        a peak above the rated speed then passes with a warning that names it.
     """
 
     SECTION: ClassVar[str] = "margins"
@@ -455,9 +489,17 @@ class SizingMargins:
     buckling_safety: float = 0.5
     objective: str = "power"
     torque_speed: str = "curve"
+    rated_speed_rule: str = "peak"
+    hold_rule: str = "conservative"
 
     def __post_init__(self) -> None:
         s = self.SECTION
+        if self.hold_rule not in HOLD_RULES:
+            raise SpecError(f"{_key(s, 'hold_rule')} ({self.hold_rule!r}) must be one of: "
+                            + ", ".join(HOLD_RULES))
+        if self.rated_speed_rule not in RATED_SPEED_RULES:
+            raise SpecError(f"{_key(s, 'rated_speed_rule')} ({self.rated_speed_rule!r}) must "
+                            "be one of: " + ", ".join(RATED_SPEED_RULES))
         if self.torque_speed not in TORQUE_SPEED_MODES:
             raise SpecError(f"{_key(s, 'torque_speed')} ({self.torque_speed!r}) must be one of: "
                             + ", ".join(TORQUE_SPEED_MODES))
@@ -541,7 +583,9 @@ SECTIONS: dict[str, type] = {
 REQUIRED_SECTIONS = ("move", "load", "drive")
 TEXT_KEYS = {("load", "orientation"), ("drive", "end_fixity"), ("drive", "buckling_fixity"),
              ("drive", "critical_speed_fixity"), ("move", "profile"), ("margins", "objective"),
-             ("margins", "torque_speed"), ("drive", "motor_model"),
+             ("margins", "torque_speed"), ("margins", "rated_speed_rule"),
+             ("margins", "hold_rule"),
+             ("drive", "motor_model"),
              ("drive", "screw_model")}
 #: Most segments a [[cycle]] may have.
 MAX_SEGMENTS = 64

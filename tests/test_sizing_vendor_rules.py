@@ -1,0 +1,132 @@
+"""Issue 20: the vendors' conventions where bsopt's differed, each checked by hand.
+
+* the rated-speed rule (``margins.rated_speed_rule``): Yaskawa (Sigma-II 11.1.1) and
+  THK (A15 "Selecting a Lead": lead = V_max / rated speed) compare the running speed
+  with the rated speed; the RMS rule is kept as a convention that warns;
+* the critical speed with the spec's shaft density ``drive.screw_density_kg_m3``.
+
+No published example prints a critical speed for a non-steel density or a failed
+rated-speed check, so the numbers here are hand calculations written out.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ballscrew_opt.errors import SpecError
+from ballscrew_opt.sizing import physics
+from ballscrew_opt.sizing.catalogue import load_catalogue
+from ballscrew_opt.sizing.evaluate import (
+    _evaluate_block,
+    candidate_grid,
+    evaluate_candidates,
+    speed_limits,
+)
+from ballscrew_opt.sizing.spec import load_sizing_spec, sizing_spec_from_dict
+
+DATA = Path(__file__).parent / "data" / "vendor_examples"
+
+
+def _yaskawa(rule: str, rated_rpm: float):
+    """The Yaskawa 11.1.1 axis (a 1500 rpm trapezoid) on a stand-in motor rated
+    ``rated_rpm``, checked under ``rule``."""
+    spec = load_sizing_spec(DATA / "yaskawa_sigma2_speed_control.toml")
+    spec = dataclasses.replace(spec, margins=dataclasses.replace(spec.margins,
+                                                                 rated_speed_rule=rule))
+    cand = candidate_grid(load_catalogue(DATA / "motor_standin.csv"),
+                          load_catalogue(DATA / "yaskawa_sigma2_screw.csv"))
+    cand.values["rated_speed_rpm"][:] = rated_rpm
+    return spec, cand
+
+
+def test_peak_rule_fails_a_move_above_the_rated_speed_with_the_number():
+    spec, cand = _yaskawa("peak", 1000.0)
+    result = evaluate_candidates(spec, cand)
+    # The trapezoid runs at N = V / P_B = 15 m/min / 10 mm = 1500 rpm (Yaskawa's print):
+    # 1500 / 1000 = 1.5, failed.
+    assert result.columns["util_rated_speed"][0] == pytest.approx(1.5, rel=1e-12)
+    assert ("rated_speed", pytest.approx(1.5, rel=1e-12)) in result.failed_checks(0)
+    assert not result.passes[0]
+    # At the example's own rating (a 3000 rpm motor) it passes at 0.5.
+    spec, cand = _yaskawa("peak", 3000.0)
+    assert evaluate_candidates(spec, cand).columns["util_rated_speed"][0] == pytest.approx(
+        0.5, rel=1e-12)
+
+
+def test_rms_rule_passes_the_same_move_and_warns_with_the_peak():
+    spec, cand = _yaskawa("rms", 1000.0)
+    result = evaluate_candidates(spec, cand)
+    # Hand: the speed squared over the cycle, ramps (1/3) n^2 t_a each, cruise n^2 t_c,
+    # the 0.3 s dwell at rest: n_rms = 1500 sqrt((2 x 0.1 / 3 + 1.0) / 1.5) = 1264.9 rpm.
+    n_rms = 1500.0 * math.sqrt((2 * 0.1 / 3 + 1.0) / 1.5)
+    assert result.columns["rms_speed_rpm"][0] == pytest.approx(n_rms, rel=1e-9)
+    assert result.columns["util_rated_speed"][0] == pytest.approx(n_rms / 1000.0, rel=1e-9)
+    # 1.265 > 1 fails here too; at 1300 rpm rated the RMS rule passes and warns.
+    spec, cand = _yaskawa("rms", 1300.0)
+    result = evaluate_candidates(spec, cand)
+    assert result.passes[0]
+    warning = result.rated_speed_warning()
+    assert "1500 rpm" in warning and "rated 1300 rpm" in warning and "15.4 % over" in warning
+    # The peak rule has no warning to give: it fails instead.
+    spec, cand = _yaskawa("peak", 1300.0)
+    result = evaluate_candidates(spec, cand)
+    assert result.rated_speed_warning() is None and not result.passes[0]
+
+
+def _plan(spec):
+    return dataclasses.replace(spec, move=dataclasses.replace(spec.move, profile="plan",
+                                                              accel_time_s=None))
+
+
+def test_peak_rule_caps_the_plan_at_the_rated_speed():
+    # The plan profile: under the peak rule the rated speed is one of the speed limits,
+    # so no plan runs above it (here 1500 rpm, under the DN limit 70000 / 42 mm = 1667
+    # rpm); under the RMS rule the same axis runs to the DN limit.
+    spec, cand = _yaskawa("peak", 1500.0)
+    block = _evaluate_block(_plan(spec), cand)
+    assert block["velocity_limit_rpm"][0] == pytest.approx(1500.0, rel=1e-12)
+    assert block["binding_speed_limit"][0] == "rated_speed"
+    assert block["peak_speed_rpm"][0] == pytest.approx(1500.0, rel=1e-9)
+    rms_spec = dataclasses.replace(spec, margins=dataclasses.replace(
+        spec.margins, rated_speed_rule="rms"))
+    assert _evaluate_block(_plan(rms_spec), cand)["binding_speed_limit"][0] != "rated_speed"
+    # Rated 1000 rpm (10 mm lead: 0.167 m/s) cannot make 0.275 m in 1.2 s at any torque:
+    # the plan without the limit is a triangle peaking at 2 x 0.275 / 1.2 = 0.4583 m/s =
+    # 2750 rpm, and the rated-speed check fails with it (2.75).
+    spec, cand = _yaskawa("peak", 1000.0)
+    block = _evaluate_block(_plan(spec), cand)
+    assert block["peak_speed_rpm"][0] == pytest.approx(2750.0, rel=1e-6)
+    assert block["util_rated_speed"][0] == pytest.approx(2.75, rel=1e-6)
+
+
+def test_rated_speed_rule_is_checked():
+    doc = {"move": {"stroke_m": 0.1, "move_time_s": 0.5},
+           "load": {"mass_min_kg": 1.0, "mass_max_kg": 1.0},
+           "drive": {"screw_length_m": 0.5}, "margins": {"rated_speed_rule": "mean"}}
+    with pytest.raises(SpecError, match=r"`margins.rated_speed_rule` \('mean'\) must be one "
+                                        "of: peak, rms"):
+        sizing_spec_from_dict(doc)
+
+
+def test_critical_speed_honours_the_screw_density():
+    # Hand: n_c = 0.8 (60 / 2 pi) lambda^2 / L^2 sqrt(E / rho) d_r / 4, fixed-supported
+    # (lambda = 3.927), d_r = 0.034 m, L = 1.4 m, E = 2.06e11 Pa and the example's
+    # rho = 7870 kg/m^3 (drive.screw_density_kg_m3): sqrt(E / rho) = 5116.2 m/s,
+    # lambda^2 / L^2 = 7.868 1/m^2, x d_r / 4 = 342.17 rad/s = 3267.4 rpm, x 0.8 = 2613.9 rpm
+    # (7850, the steel default the check used whatever the spec said, gives 2617.3).
+    spec, cand = _yaskawa("peak", 3000.0)
+    hand = 0.8 * 60 / (2 * math.pi) * 3.927**2 / 1.4**2 * math.sqrt(2.06e11 / 7870) * 0.034 / 4
+    assert hand == pytest.approx(2613.9, abs=0.05)
+    limits = speed_limits(spec, cand)
+    assert limits["critical_speed"][0] * 60 / (2 * math.pi) == pytest.approx(hand, rel=1e-12)
+    # A shaft four times as dense turns at half the critical speed (n_c ~ rho^-1/2).
+    assert physics.critical_speed_rpm(0.034, 1.4, "fixed-supported",
+                                      density_kg_m3=4 * 7870) == pytest.approx(hand / 2,
+                                                                               rel=1e-12)
+    assert np.isclose(physics.critical_speed_rpm(0.034, 1.4, "fixed-supported"),
+                      hand * math.sqrt(7870 / 7850), rtol=1e-12)
