@@ -12,6 +12,7 @@ from bsopt.common import ForceOption, JsonOption, print_json, read_problem
 
 KEYS = ("beta_min", "beta_max", "alpha_min", "alpha_max")
 FRICTION_KEYS = KEYS + ("coulomb_min", "coulomb_max")
+LOAD_KEYS = FRICTION_KEYS + ("constant_load_min", "constant_load_max")
 
 
 def _table(result, problem, log):
@@ -23,8 +24,11 @@ def _table(result, problem, log):
     table.add_column("identified", justify="right")
     table.add_column("narrowed", justify="right")
     narrowed = result.to_dict()["narrowed_percent"]
-    for k, key in enumerate(FRICTION_KEYS if len(result.box) == 6 else KEYS):
-        name = key.split("_")[0]
+    keys = {4: KEYS, 6: FRICTION_KEYS, 8: LOAD_KEYS}[len(result.box)]
+    for k, key in enumerate(keys):
+        if key.startswith("coulomb") and not problem.plant.has_coulomb:
+            continue  # learning the load alone: no friction in the problem
+        name = key.rsplit("_", 1)[0]
         cell = ""
         if key.endswith("_max"):
             value = narrowed[name]
@@ -54,7 +58,9 @@ def identify(
     """Identify the (beta, alpha) box a move from rest is consistent with, under |d| <= D.
 
     With dry friction (plant.coulomb_max > 0) the box is (beta, alpha, f_c):
-    the friction f_c sgn(theta') is a third unknown, d alone is bounded by D.
+    the friction f_c sgn(theta') is a third unknown, d alone is bounded by D. A
+    constant-load interval (gravity over a payload range) is learnt as an unknown
+    too.
     Guaranteed: the true plant is never excluded when |d| <= D, the move starts
     at rest (anywhere inside an encoder count), the encoder floors to whole
     counts and the input is held per sample. An empty set means the log breaks
@@ -65,6 +71,7 @@ def identify(
         identified_problem_text,
         identify_log,
         identify_log_friction,
+        learns_load,
         read_log,
     )
     from ballscrew_opt.problem_io import default_problem_path
@@ -80,7 +87,7 @@ def identify(
     for line in log.warnings:
         typer.echo(f"warning: {line}", err=True)
     friction = problem.plant.has_coulomb
-    if friction:
+    if friction or learns_load(problem):
         result = identify_log_friction(problem, log, input_error_bound=input_error)
     else:
         result = identify_log(problem, log, input_error_bound=input_error)
@@ -88,6 +95,8 @@ def identify(
     pl = problem.plant
     assumed = (f"|d| <= {pl.disturbance_max:g}, f_c in [{pl.coulomb_min:g}, "
                f"{pl.coulomb_max:g}]" if friction else f"|d| <= {pl.disturbance_max:g}")
+    if learns_load(problem):
+        assumed += f", L in [{pl.constant_load_min:g}, {pl.constant_load_max:g}]"
     if not result.consistent:
         typer.echo(
             f"warning: no plant of the prior box explains {log_path} with "

@@ -5,7 +5,9 @@ simulated here by scipy's solve_ivp, independently of bsopt's simulator, under a
 bang-bang-like input that lifts the load; the log is floored to encoder counts.
 With the load known, the true (beta, alpha) stays inside the identified box and
 the box narrows; with the load lumped into the disturbance bound D (what bsopt
-could do before the load existed) the same log narrows the box far less.
+could do before the load existed) the same log narrows the box far less. With the
+load an unknown of its own (a payload range), the truth stays in the (beta,
+alpha, L) box, and a move down taken with the move up narrows L further.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ballscrew_opt.axis import gravity_load
-from ballscrew_opt.identification.bounds import Polygon, identify, move_constraints
+from ballscrew_opt.identification.bounds import Polygon, identify, move_constraints, refine_friction
 
 BETA = (1.6e-4, 2.4e-4)  # kg m^2 (torque input: beta is the inertia)
 ALPHA = (1e-4, 4e-4)  # N m s/rad
@@ -73,3 +75,55 @@ def test_known_load_keeps_the_truth_and_narrows():
     assert min(narrowed_known) > 0.3
     assert all(k >= m - 1e-9 for k, m in zip(narrowed_known, narrowed_lumped, strict=True))
     assert np.mean(narrowed_known) > 1.5 * np.mean(narrowed_lumped)
+
+
+def _learnt(counts, u, load, earlier=None):
+    """The (beta, alpha, f_c, L) box of one log, the load an unknown of its own."""
+    first = _box(counts, u, D, load)
+    return refine_friction(first, counts, u, TS, COUNTS, D, (0.0, 0.0), constant_load=load,
+                           learn_load=True, earlier=earlier)
+
+
+def _down_log(beta, alpha, load, d_of_t):
+    """A move down from rest: the input below the load lets gravity drive it."""
+    def u_of(t):
+        return 0.0 if t < 0.1 else (0.3 if t < 0.2 else load)
+
+    n = 400
+    u = np.array([u_of(k * TS) for k in range(n)])
+
+    def rhs(t, y):
+        k = min(int(t / TS), n - 1)
+        return [y[1], (u[k] + d_of_t(t) - alpha * y[1] - load) / beta]
+
+    times = np.arange(n) * TS
+    sol = solve_ivp(rhs, (0.0, times[-1]), [0.0, 0.0], t_eval=times, max_step=TS / 4,
+                    rtol=1e-11, atol=1e-14)
+    return np.floor(sol.y[0] / (2 * math.pi / COUNTS)), u
+
+
+def test_the_load_learnt_as_an_unknown_keeps_the_truth_and_a_move_each_way_separates_it():
+    # One move up cannot tell the drag alpha theta' from the load L (both resist it at
+    # cruise); the same plant's move down, taken with the first move's inequalities
+    # (refine_friction's `earlier`), can: alpha and L narrow further, the truth kept.
+    load = tuple(float(x) for x in gravity_load(6.0, 9.0, 0.01, 90.0, 0.9))
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        beta, alpha = rng.uniform(*BETA), rng.uniform(*ALPHA)
+        true_load = rng.uniform(*load)
+        phase = rng.uniform(0, 2 * math.pi)
+        d_of_t = lambda t, p=phase: D * math.sin(40 * t + p)  # noqa: E731
+        up = _learnt(*_log(beta, alpha, true_load, d_of_t), load)
+        both = _learnt(*_down_log(beta, alpha, true_load, d_of_t), load, earlier=up)
+        for result in (up, both):
+            assert result.consistent and result.learns_load
+            b0, b1, a0, a1, c0, c1, l0, l1 = result.box
+            assert b0 <= beta <= b1 and a0 <= alpha <= a1 and l0 <= true_load <= l1
+            assert c0 == c1 == 0.0
+        narrowed_up, narrowed_both = (r.to_dict()["narrowed_percent"] for r in (up, both))
+        for name in ("beta", "alpha", "constant_load"):  # an intersection: never wider
+            assert narrowed_both[name] >= narrowed_up[name] - 1e-6
+        # this move's speed changes already separate L (97-98 % of its prior width
+        # removed by the move up); the move down leaves 0.33-0.49 of what remained
+        left_up, left_both = (100.0 - x["constant_load"] for x in (narrowed_up, narrowed_both))
+        assert left_both <= 0.7 * left_up

@@ -549,15 +549,22 @@ def identify(constraints: MoveConstraints, priors: list[Polygon],
 SIGN_VELOCITY_MIN_RAD_S = 1.0
 
 
+#: The bounds of an identified box, in the order of its tuples: (beta, alpha, f_c), and
+#: the constant load L after them when it is learnt too (8 entries).
+EXTENDED_KEYS = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min",
+                 "coulomb_max", "constant_load_min", "constant_load_max")
+
+
 @dataclass(frozen=True)
 class FrictionIdentification:
-    """The (beta, alpha, f_c) box one log leaves (:func:`identify_friction`).
+    """The (beta, alpha, f_c[, L]) box one log leaves (:func:`identify_friction`).
 
     Attributes
     ----------
-    prior, box : tuple of 6 floats
-        (beta_min, beta_max, alpha_min, alpha_max, coulomb_min, coulomb_max) before
-        and after; ``box`` is the prior when the set is empty.
+    prior, box : tuple of 6 or 8 floats
+        (beta_min, beta_max, alpha_min, alpha_max, coulomb_min, coulomb_max[,
+        constant_load_min, constant_load_max]) before and after (:data:`EXTENDED_KEYS`);
+        ``box`` is the prior when the set is empty.
     consistent : bool
         False: no plant of the prior explains the log (assumptions violated).
     rows : int
@@ -571,15 +578,24 @@ class FrictionIdentification:
     rows: int
     sign_known_fraction: float
     polygon: Polygon | None = field(default=None, repr=False)
+    #: The inequalities (A, b) the box was computed from (those of earlier logs of the
+    #: same plant among them): what a later log's identification adds its own to.
+    constraints: tuple | None = field(default=None, repr=False)
+
+    @property
+    def learns_load(self) -> bool:
+        """Whether the constant load is one of the unknowns (8-entry boxes)."""
+        return len(self.box) == 8
 
     def to_dict(self) -> dict:
-        keys = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
+        keys = EXTENDED_KEYS[:len(self.box)]
+        names = ("beta", "alpha", "coulomb", "constant_load")[:len(self.box) // 2]
         out = {"consistent": self.consistent, "prior": dict(zip(keys, self.prior, strict=True)),
                "box": dict(zip(keys, self.box, strict=True)),
                "narrowed_percent": {
                    name: _narrowed(self.prior[2 * k], self.prior[2 * k + 1], self.box[2 * k],
                                    self.box[2 * k + 1])
-                   for k, name in enumerate(("beta", "alpha", "coulomb"))},
+                   for k, name in enumerate(names)},
                "rows": self.rows, "sign_known_fraction": self.sign_known_fraction}
         if self.polygon is not None:
             out["polygon"] = self.polygon.vertices.tolist()
@@ -590,9 +606,9 @@ def friction_constraints(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
     windows: tuple[int, ...] = WINDOW_SAMPLES, constant_load: tuple[float, float] = (0.0, 0.0),
-    start_offset_counts=START_ANYWHERE, start_speed_max: float = 0.0,
+    start_offset_counts=START_ANYWHERE, start_speed_max: float = 0.0, learn_load: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Inequalities A [beta, alpha, f_c] <= b of one logged move from rest (one plant).
+    """Inequalities A [beta, alpha, f_c(, L)] <= b of one logged move from rest (one plant).
 
     The plant is beta theta'' + alpha theta' + f_c sgn(theta') = u + d, |d| <= D,
     f_c in [coulomb_min, coulomb_max] (``prior``). Integrated twice from rest the
@@ -619,10 +635,16 @@ def friction_constraints(
         Where inside its count the move starts, and a bound on |theta'(0)|
         (:func:`move_constraints`): they widen the from-rest rows' beta and
         alpha coefficients exactly as there.
+    learn_load : bool, default False
+        The load L in [L_min, L_max] is a fourth unknown instead of a known
+        interval: integrated twice it is exactly L t_k^2 / 2 (from rest) and L w^2
+        (a window), a column of its own (its coefficient has no error, so L may
+        have either sign), and neither its centre nor its half-width goes into
+        the right side.
 
     Returns
     -------
-    a_matrix : ndarray, shape (m, 3)
+    a_matrix : ndarray, shape (m, 3), or (m, 4) with ``learn_load``
     b_vector : ndarray, shape (m,)
     sign_known_fraction : float
     """
@@ -642,8 +664,11 @@ def friction_constraints(
     e_u = float(input_error_bound)
     d_tot = float(disturbance_max) + e_u
     load_lo, load_hi = float(constant_load[0]), float(constant_load[1])
-    load_hat, load_hw = 0.5 * (load_lo + load_hi), 0.5 * (load_hi - load_lo)
     load_abs = max(abs(load_lo), abs(load_hi))
+    # a known interval: its centre off the right side, its half-width counted like D;
+    # learnt: a column of its own
+    load_hat, load_hw = (0.0, 0.0) if learn_load else (0.5 * (load_lo + load_hi),
+                                                        0.5 * (load_hi - load_lo))
     n = counts.size
     t = np.arange(n) * h
     p = counts * q
@@ -681,6 +706,7 @@ def friction_constraints(
                              f_lo[k]], axis=1))
     rows_hi.append(np.stack([p[k] + (1.0 - s_lo) * q + v0 * tk,
                              trap[k] + (1.0 - s_lo) * q * tk + quad[k], f_hi[k]], axis=1))
+    load_columns = [0.5 * tk * tk]  # L t_k^2 / 2, exact
     rhs.append(u2[k] - 0.5 * load_hat * tk * tk)
     width.append(0.5 * (d_tot + load_hw) * tk * tk)
     ksum = np.concatenate([[0], np.cumsum(known)])
@@ -701,6 +727,7 @@ def friction_constraints(
         fw = sgn * w * w
         rows_lo.append(np.stack([second - 2.0 * q, q_mid - w * q - e_quad, fw], axis=1))
         rows_hi.append(np.stack([second + 2.0 * q, q_mid + w * q + e_quad, fw], axis=1))
+        load_columns.append(np.full(j.size, w * w))  # L w^2, exact
         rhs.append(u2[a_] - 2.0 * u2[j] + u2[b_] - load_hat * w * w)
         width.append(np.full(j.size, (d_tot + load_hw) * w * w))
     lo, hi = np.concatenate(rows_lo), np.concatenate(rows_hi)
@@ -708,9 +735,14 @@ def friction_constraints(
     scale = (np.abs(r) + wd + b_max * np.maximum(np.abs(lo[:, 0]), np.abs(hi[:, 0]))
              + a_max * np.maximum(np.abs(lo[:, 1]), np.abs(hi[:, 1]))
              + c_max * np.maximum(np.abs(lo[:, 2]), np.abs(hi[:, 2])))
+    if learn_load:
+        column = np.concatenate(load_columns)
+        lo, hi = np.column_stack([lo, column]), np.column_stack([hi, column])
+        scale = scale + load_abs * column
     fm = FLOAT_MARGIN_REL * scale
-    # every coefficient multiplies a variable >= 0, so the smallest left side is
-    # lo . x and the largest hi . x:  lo . x <= R + W + F  and  hi . x >= R - W - F
+    # every interval coefficient multiplies a variable >= 0, so the smallest left side
+    # is lo . x and the largest hi . x (the load's coefficient is exact, lo = hi, and L
+    # may have either sign):  lo . x <= R + W + F  and  hi . x >= R - W - F
     a_matrix = np.vstack([lo, -hi])
     b_vector = np.concatenate([r + wd + fm, -(r - wd - fm)])
     return a_matrix, b_vector, float(np.mean(known))
@@ -736,7 +768,11 @@ def lp_box_nd(lower, upper, a_matrix, b_vector):
     bounds = list(zip(lower / scale, upper / scale, strict=True))
     d = lower.size
     out = np.empty((2, d))
+    fixed = lower == upper  # an unknown known exactly (no friction: f_c in [0, 0])
     for k in range(d):
+        if fixed[k] and not fixed.all():  # no LP for it (another LP tests emptiness)
+            out[:, k] = lower[k]
+            continue
         for side, sign in ((0, 1.0), (1, -1.0)):
             cost = np.zeros(d)
             cost[k] = sign
@@ -755,21 +791,34 @@ def identify_friction(
     position_counts, input_applied, sample_time_s: float, counts_per_rev: float,
     disturbance_max: float, prior: dict, input_error_bound: float = 0.0,
     constant_load: tuple[float, float] = (0.0, 0.0), start_offset_counts=START_ANYWHERE,
-    start_speed_max: float = 0.0,
+    start_speed_max: float = 0.0, earlier=None,
 ) -> FrictionIdentification:
-    """The (beta, alpha, f_c) box of one logged move from rest (:func:`friction_constraints`).
+    """The (beta, alpha, f_c[, L]) box of one logged move (:func:`friction_constraints`).
 
-    The consistent set is a polytope; its bounding box comes from six LPs and
-    is widened by BOX_MARGIN_REL of the prior's widths (and clamped to the
-    prior). An empty set keeps the prior (``consistent`` False).
+    The consistent set is a polytope; its bounding box comes from two LPs per
+    unknown (none for an unknown whose prior is one value) and is widened by
+    BOX_MARGIN_REL of the prior's widths (and clamped to the prior). An empty set
+    keeps the prior (``consistent`` False). With ``constant_load_min`` and
+    ``constant_load_max`` in ``prior`` the load is learnt too (an 8-entry box,
+    ``constant_load`` is then not used). ``earlier``: the (A, b) of earlier logs of
+    the same plant (``constraints`` of their result, the same unknowns), taken
+    together with this log's. One move up cannot tell the drag alpha theta' from the
+    load L (both resist it at cruise); a move up and one down can.
     """
-    keys = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
+    learn_load = "constant_load_min" in prior
+    keys = EXTENDED_KEYS[:8 if learn_load else 6]
     prior_t = tuple(float(prior[k]) for k in keys)
+    if learn_load:
+        constant_load = prior_t[6:]
     a, b, known = friction_constraints(position_counts, input_applied, sample_time_s,
                                        counts_per_rev, disturbance_max, prior,
                                        input_error_bound, constant_load=constant_load,
                                        start_offset_counts=start_offset_counts,
-                                       start_speed_max=start_speed_max)
+                                       start_speed_max=start_speed_max, learn_load=learn_load)
+    if earlier is not None:
+        if np.shape(earlier[0])[1] != a.shape[1]:
+            raise SpecError("earlier constraints have other unknowns than this log's")
+        a, b = np.vstack([earlier[0], a]), np.concatenate([earlier[1], b])
     lower = np.array(prior_t[0::2])
     upper = np.array(prior_t[1::2])
     res = lp_box_nd(lower, upper, a, b)
@@ -780,16 +829,16 @@ def identify_friction(
     lo = np.maximum(lower, lo - margin)
     hi = np.minimum(upper, hi + margin)
     box = tuple(float(v) for pair in zip(lo, hi, strict=True) for v in pair)
-    return FrictionIdentification(prior_t, box, True, int(b.size), known)
+    return FrictionIdentification(prior_t, box, True, int(b.size), known, constraints=(a, b))
 
 
 def refine_friction(
     first: Identification, position_counts, input_applied, sample_time_s: float,
     counts_per_rev: float, disturbance_max: float, coulomb, input_error_bound: float = 0.0,
     constant_load: tuple[float, float] = (0.0, 0.0), start_offset_counts=START_ANYWHERE,
-    start_speed_max: float = 0.0,
+    start_speed_max: float = 0.0, learn_load: bool = False, earlier=None,
 ) -> FrictionIdentification:
-    """The (beta, alpha, f_c) box of one plant's move, starting from its (beta, alpha) cut.
+    """The (beta, alpha, f_c[, L]) box of one plant's move, from its (beta, alpha) cut.
 
     ``first`` is the polygon cut of the same log with the friction counted in d
     (|d| <= D + coulomb_max: guaranteed, cheap, and the polygon it leaves is a
@@ -811,27 +860,36 @@ def refine_friction(
     input_error_bound : float
         As :func:`identify_friction`.
     constant_load : (float, float), default (0, 0)
-        [L_min, L_max] of a known constant load (:func:`move_constraints`).
+        [L_min, L_max] of a known constant load (:func:`move_constraints`); with
+        ``learn_load`` the prior interval of the load to learn.
     start_offset_counts, start_speed_max
         The start's sub-count offset and speed bound (:func:`move_constraints`);
         pass those ``first`` was computed with.
+    learn_load : bool, default False
+        Learn the load too (``first`` then took ``constant_load`` as a known-sign
+        interval, which keeps its polygon guaranteed).
+    earlier : FrictionIdentification, optional
+        The same plant's result from its earlier logs: their inequalities are taken
+        with this log's (:func:`identify_friction`).
 
     Returns
     -------
     FrictionIdentification
-        ``prior`` is ``first.prior`` + ``coulomb``; ``polygon`` the clipped polygon.
+        ``prior`` is ``first.prior`` + ``coulomb`` (+ ``constant_load``); ``polygon``
+        the clipped polygon.
     """
     c0, c1 = float(coulomb[0]), float(coulomb[1])
-    prior6 = tuple(first.prior) + (c0, c1)
+    prior6 = tuple(first.prior) + (c0, c1) + (
+        (float(constant_load[0]), float(constant_load[1])) if learn_load else ())
     if not first.consistent:
         return FrictionIdentification(prior6, prior6, False, first.rows, math.nan,
                                       first.polygon)
-    keys = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
-    inner = dict(zip(keys, tuple(first.box) + (c0, c1), strict=True))
+    inner = dict(zip(EXTENDED_KEYS, tuple(first.box) + prior6[4:], strict=False))
     fr = identify_friction(position_counts, input_applied, sample_time_s, counts_per_rev,
                            disturbance_max, inner, input_error_bound, constant_load=constant_load,
                            start_offset_counts=start_offset_counts,
-                           start_speed_max=start_speed_max)
+                           start_speed_max=start_speed_max,
+                           earlier=None if earlier is None else earlier.constraints)
     rows = first.rows + fr.rows
     if not fr.consistent:
         return FrictionIdentification(prior6, prior6, False, rows, fr.sign_known_fraction,
@@ -841,4 +899,5 @@ def refine_friction(
     clipped = clip_polygon(first.polygon, box_rows, np.array([b1, -b0, a1, -a0]))
     if clipped.empty:  # only by rounding: the friction set projects inside the polygon
         clipped = first.polygon
-    return FrictionIdentification(prior6, fr.box, True, rows, fr.sign_known_fraction, clipped)
+    return FrictionIdentification(prior6, fr.box, True, rows, fr.sign_known_fraction, clipped,
+                                  fr.constraints)

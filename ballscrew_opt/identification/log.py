@@ -357,10 +357,17 @@ def identify_log(problem: Problem, log: MoveLog, prior=None, input_error_bound: 
     return identify(cons, [prior])[0]
 
 
+def learns_load(problem: Problem) -> bool:
+    """Whether identification learns the constant load: the problem has a load interval
+    of some width (a payload range on a vertical axis)."""
+    p = problem.plant
+    return bool(p.has_constant_load and p.constant_load_max > p.constant_load_min)
+
+
 def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
                           input_error_bound: float = 0.0, start_offset_counts=START_ANYWHERE,
-                          start_speed_max: float = 0.0):
-    """Identify (beta, alpha, f_c) from one log of a problem with dry friction.
+                          start_speed_max: float = 0.0, learn_load: bool | None = None):
+    """Identify (beta, alpha, f_c[, L]) from one log (dry friction, a load interval).
 
     First the (beta, alpha) polygon with the friction counted in d
     (:func:`identify_log`, |d| <= D + coulomb_max), then the (beta, alpha, f_c)
@@ -369,10 +376,15 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
     friction may be f_c sgn(theta') or the simulator's f_c tanh(theta'/v_s):
     the gap between them on samples of proven sign (4e-9 f_c) is added to D.
 
+    With ``learn_load`` the constant load L is an unknown of its own too (its
+    interval the problem's; an 8-entry box). One move in one direction separates the
+    load from the drag alpha theta' only through the speed's changes (both resist a
+    move up at cruise); a move each way separates them (``bsopt adapt``).
+
     Parameters
     ----------
     problem : Problem
-        With ``plant.coulomb_max > 0``.
+        With ``plant.coulomb_max > 0`` or a load interval (the friction then [0, 0]).
     log : MoveLog
     prior : tuple of 6 floats, optional
         (beta_min, beta_max, alpha_min, alpha_max, coulomb_min, coulomb_max);
@@ -380,6 +392,8 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
     input_error_bound : float, default 0
     start_offset_counts, start_speed_max
         As :func:`identify_log`.
+    learn_load : bool, optional
+        Default :func:`learns_load`.
 
     Returns
     -------
@@ -396,10 +410,12 @@ def identify_log_friction(problem: Problem, log: MoveLog, prior=None,
                          start_offset_counts=start_offset_counts,
                          start_speed_max=start_speed_max)
     return refine_friction(first, log.position_counts, log.input_applied, log.sample_time_s,
-                           log.encoder_counts_per_rev, p.disturbance_max, prior[4:],
+                           log.encoder_counts_per_rev, p.disturbance_max, prior[4:6],
                            input_error_bound, (p.constant_load_min, p.constant_load_max),
                            start_offset_counts=start_offset_counts,
-                           start_speed_max=start_speed_max)
+                           start_speed_max=start_speed_max,
+                           learn_load=learns_load(problem) if learn_load is None
+                           else bool(learn_load))
 
 
 def identification_bound(problem: Problem) -> float:
@@ -419,7 +435,8 @@ def identified_problem_text(problem: Problem, source: str | Path | None, box, no
         The problem file (None: the problem is written from its fields).
     box : tuple of float
         (beta_min, beta_max, alpha_min, alpha_max), or with (coulomb_min,
-        coulomb_max) after them (the dry friction's interval, written too).
+        coulomb_max) after them (the dry friction's interval, written too), and
+        (constant_load_min, constant_load_max) after those (a learnt load).
     note : str
         First header line (where the box came from).
     """
@@ -431,12 +448,22 @@ def identified_problem_text(problem: Problem, source: str | Path | None, box, no
     document = read_toml(source if source is not None else default_problem_path())
     plant = {"beta_min": float(box[0]), "beta_max": float(box[1]),
              "alpha_min": float(box[2]), "alpha_max": float(box[3])}
-    if len(box) == 6:
+    p = problem.plant
+    if len(box) >= 6 and (p.has_coulomb or box[5] > 0):
         plant.update(coulomb_min=float(box[4]), coulomb_max=float(box[5]))
+    if len(box) == 8:
+        plant.update(constant_load_min=float(box[6]), constant_load_max=float(box[7]))
     if "axis" in document:
         document.pop("axis")
         document["move"] = {"distance_rad": problem.move.distance_rad}
-        document["plant"] = {**plant, "disturbance_max": problem.plant.disturbance_max}
+        # what the [axis] gave beyond the box: D, and the friction and load not learnt
+        kept = {"disturbance_max": p.disturbance_max}
+        if p.has_coulomb:
+            kept.update(coulomb_min=p.coulomb_min, coulomb_max=p.coulomb_max)
+        if p.has_constant_load:
+            kept.update(constant_load_min=p.constant_load_min,
+                        constant_load_max=p.constant_load_max)
+        document["plant"] = {**kept, **plant}
     else:
         document["plant"] = {**document.get("plant", {}), **plant}
     comments = {
@@ -445,7 +472,9 @@ def identified_problem_text(problem: Problem, source: str | Path | None, box, no
         "plant.alpha_min": "input units s/rad",
         "plant.disturbance_max": "D, the bound the identification assumed",
         **({"plant.coulomb_min": "input units, dry friction f_c identified"}
-           if len(box) == 6 else {}),
+           if "coulomb_min" in plant else {}),
+        **({"plant.constant_load_min": "input units, constant load L identified"}
+           if len(box) == 8 else {}),
     }
     text = dumps_toml(document, header=note, comments=comments)
     check = problem_from_dict(tomllib.loads(text))

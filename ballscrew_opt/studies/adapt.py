@@ -30,6 +30,7 @@ import numpy as np
 
 from ballscrew_opt.errors import SpecError
 from ballscrew_opt.identification.bounds import (
+    EXTENDED_KEYS,
     SIGN_VELOCITY_MIN_RAD_S,
     START_ANYWHERE,
     START_ON_EDGE,
@@ -50,10 +51,10 @@ BOX_KEYS = ("beta_min", "beta_max", "alpha_min", "alpha_max")
 
 def box_problem(problem: Problem, box, direction: float = 1.0) -> Problem:
     """``problem`` with the plant box ``box`` (beta_min, beta_max, alpha_min, alpha_max,
-    optionally coulomb_min, coulomb_max after them; else the problem's friction kept)
-    and the move in ``direction`` (+1 the problem's, -1 back)."""
-    extra = {} if len(box) == 4 else {"coulomb_min": float(box[4]),
-                                      "coulomb_max": float(box[5])}
+    optionally coulomb_min, coulomb_max and then constant_load_min, constant_load_max
+    after them (:data:`~ballscrew_opt.identification.bounds.EXTENDED_KEYS`); else the
+    problem's) and the move in ``direction`` (+1 the problem's, -1 back)."""
+    extra = {k: float(v) for k, v in zip(EXTENDED_KEYS[4:], box[4:], strict=False)}
     plant = dataclasses.replace(problem.plant, beta_min=float(box[0]), beta_max=float(box[1]),
                                 alpha_min=float(box[2]), alpha_max=float(box[3]), **extra)
     move = Move(direction * problem.move.distance_rad)
@@ -76,9 +77,10 @@ def robust_moves(problem: Problem, boxes, margin, direction: float = 1.0):
 
     Parameters
     ----------
-    boxes : array_like, shape (n, 4) or (n, 6)
-        (beta_min, beta_max, alpha_min, alpha_max[, coulomb_min, coulomb_max]); with 4
-        columns the problem's friction interval.
+    boxes : array_like, shape (n, 4), (n, 6) or (n, 8)
+        (beta_min, beta_max, alpha_min, alpha_max[, coulomb_min, coulomb_max[,
+        constant_load_min, constant_load_max]]); the problem's intervals for the
+        columns not there.
     margin : float or array_like, shape (n,)
         Plan margin eta of each box, input units.
     direction : float
@@ -91,10 +93,9 @@ def robust_moves(problem: Problem, boxes, margin, direction: float = 1.0):
     b = np.atleast_2d(np.asarray(boxes, dtype=float))
     n = b.shape[0]
     eta = np.broadcast_to(np.asarray(margin, dtype=float), (n,))
-    # the problem's box (D, friction, load) with each row's beta, alpha (and friction)
-    columns = ("beta_min", "beta_max", "alpha_min", "alpha_max", "coulomb_min", "coulomb_max")
+    # the problem's box (D, friction, load) with each row's beta, alpha (friction, load)
     box = dataclasses.replace(PlantArrays.from_box(problem.plant),
-                              **{k: b[:, j] for j, k in enumerate(columns[:b.shape[1]])})
+                              **{k: b[:, j] for j, k in enumerate(EXTENDED_KEYS[:b.shape[1]])})
     curve = Envelope.from_problem(problem, 0.0).curve  # eta is subtracted below, per row
     return move_times(box, np.full(n, direction * problem.move.distance_rad),
                       problem.input.u_min + eta, problem.input.u_max - eta,
@@ -204,6 +205,10 @@ class AdaptResult:
         and controlled with (None: the problem has no dry friction).
     own_coulomb : ndarray, shape (n, 2), optional
         Each plant's own f_c interval (:func:`own_friction`).
+    load_boxes : ndarray, shape (K, n, 2), optional
+        The constant-load interval (constant_load_min, constant_load_max) each move was
+        planned and controlled with, when the load is learnt (None: the problem's
+        interval on every move, or no load).
     friction : str or None
         ``"separate"``: f_c identified and compensated as its own term; ``"in d"``:
         friction counted in d (|d| <= D + coulomb_max); None: no dry friction.
@@ -242,6 +247,7 @@ class AdaptResult:
     band: dict | None = None
     substeps: int | None = None
     start_rad: np.ndarray | None = None
+    load_boxes: np.ndarray | None = None
 
     @property
     def n_moves(self) -> int:
@@ -280,6 +286,7 @@ class AdaptResult:
             "alpha": float(p.alpha[i]),
             **({} if self.own_coulomb is None else
                {"coulomb": self.own_coulomb[i].tolist()}),
+            **({} if p.constant_load is None else {"constant_load": float(p.constant_load[i])}),
             "disturbance": p.describe(i),
             "own_optimum_s": float(self.own_optimum_s[i]),
             "fixed_robust_t_f_s": self.fixed_robust_t_f_s,
@@ -290,7 +297,20 @@ class AdaptResult:
         out = dict(zip(BOX_KEYS, self.boxes[k, i].tolist(), strict=True))
         if self.coulomb_boxes is not None:
             out["coulomb_min"], out["coulomb_max"] = self.coulomb_boxes[k, i].tolist()
+        if self.load_boxes is not None:
+            out["constant_load_min"], out["constant_load_max"] = self.load_boxes[k, i].tolist()
         return out
+
+    def planned_boxes(self, k: int) -> list[tuple]:
+        """The boxes move k was planned on, as :func:`check_plans` takes them."""
+        boxes = self.boxes[k]
+        if self.friction == "separate" or self.load_boxes is not None:
+            coulomb = (np.zeros((boxes.shape[0], 2)) if self.coulomb_boxes is None
+                       else self.coulomb_boxes[k])
+            boxes = np.concatenate([boxes, coulomb], axis=1)
+        if self.load_boxes is not None:
+            boxes = np.concatenate([boxes, self.load_boxes[k]], axis=1)
+        return [tuple(b) for b in boxes]
 
     def summary(self) -> dict:
         """Over all plants: containment, settling, limits, mean time saved per move."""
@@ -330,10 +350,15 @@ class AdaptResult:
                         else self.gain_floor.tolist(),
                         "sample_average": self.sample_average,
                         "friction": self.friction,
+                        "load": None if self.plants.constant_load is None
+                        else ("learnt" if self.load_boxes is not None else "known interval"),
                         "checked_plans": self.checked is not None},
             "prior_box": dict(zip(BOX_KEYS, self.prior, strict=True)) | (
                 {} if self.coulomb_boxes is None else dict(zip(
                     ("coulomb_min", "coulomb_max"), self.coulomb_boxes[0, 0].tolist(),
+                    strict=True))) | (
+                {} if self.load_boxes is None else dict(zip(
+                    ("constant_load_min", "constant_load_max"), self.load_boxes[0, 0].tolist(),
                     strict=True))),
             "tolerance_rad": self.tolerance_rad,
             "band": self.band,
@@ -436,14 +461,14 @@ def box_test_plants(problem: Problem, boxes, unit_points, cases, *, separate: bo
     problem : Problem
         D (the cases' level), the friction interval (when ``separate`` is False) and
         the load interval.
-    boxes : sequence of 4- or 6-tuples, length n
+    boxes : sequence of 4-, 6- or 8-tuples, length n
     unit_points : ndarray, shape (P, 4) or (n, P, 4)
         Fractions of (beta, alpha, f_c, L) across each box's intervals (f_c: the box's
-        own when ``separate``, else the problem's).
+        own when ``separate``, else the problem's; L: the box's own with 8 values).
     cases : sequence of (kind, sign)
         Disturbance kind and sign of its level D.
     separate : bool
-        Boxes carry their own f_c interval (6 values).
+        Boxes carry their own f_c interval (6 or 8 values).
     seed : int
 
     Returns
@@ -469,8 +494,9 @@ def box_test_plants(problem: Problem, boxes, unit_points, cases, *, separate: bo
     f_lo = bx[:, 4] if separate else np.full(n, pb.coulomb_min)
     f_hi = bx[:, 5] if separate else np.full(n, pb.coulomb_max)
     friction = across(f_lo, f_hi, u[..., 2])
-    load = across(np.full(n, pb.constant_load_min), np.full(n, pb.constant_load_max),
-                  u[..., 3])
+    own_load = bx.shape[1] == 8
+    load = across(bx[:, 6] if own_load else np.full(n, pb.constant_load_min),
+                  bx[:, 7] if own_load else np.full(n, pb.constant_load_max), u[..., 3])
     kinds = [kind for kind, _ in cases] * (n * u.shape[1])
     levels = [sign * pb.disturbance_max for _, sign in cases] * (n * u.shape[1])
     count = owner.size
@@ -544,10 +570,10 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     The controller ``bsopt simulate`` builds (:meth:`ImprovedGSMC.from_problem`,
     the problem's c, limits and curve replaced by the setting's) with a box per
     plant: :class:`~ballscrew_opt.spec.PlantArrays` of the boxes' beta and alpha
-    (and, for 6-value boxes, their dry-friction interval, which the law then
+    (and, for 6- and 8-value boxes, their dry-friction interval, which the law then
     compensates, ``d_law`` being D alone; 4-value boxes leave the friction in d),
-    the problem's constant load, |d| <= ``d_law``; the gain's model-error part
-    floored at ``floor``; the friction taken at rest below
+    the constant load (the box's with 8 values, else the problem's), |d| <=
+    ``d_law``; the gain's model-error part floored at ``floor``; the friction taken at rest below
     SIGN_VELOCITY_MIN_RAD_S (1 rad/s: a real friction, Stribeck or a reversal
     within the sample, and the simulator's f_c tanh(theta'/0.1 rad/s) are smaller
     there than f_c; compensating c_hat down to theta' = 0 pushed the +-D plants of
@@ -557,7 +583,7 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     ----------
     problem : Problem
     plans : list of Trajectory, length n
-    boxes : sequence of 4- or 6-tuples, length n
+    boxes : sequence of 4-, 6- or 8-tuples, length n
     setting : Setting
         c, eta, phi.
     floor : float
@@ -574,19 +600,22 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     ts = problem.controller.sample_time_s
     bx = np.asarray(boxes, dtype=float)
     bx = bx.reshape(-1, bx.shape[-1])
-    friction = bx.shape[1] == 6
+    friction = bx.shape[1] >= 6
+    own_load = bx.shape[1] == 8
     pb = problem.plant
     box = PlantArrays(
         beta_min=bx[:, 0], beta_max=bx[:, 1], alpha_min=bx[:, 2], alpha_max=bx[:, 3],
         disturbance_max=float(d_law),
         coulomb_min=bx[:, 4] if friction else 0.0, coulomb_max=bx[:, 5] if friction else 0.0,
-        constant_load_min=pb.constant_load_min, constant_load_max=pb.constant_load_max,
+        constant_load_min=bx[:, 6] if own_load else pb.constant_load_min,
+        constant_load_max=bx[:, 7] if own_load else pb.constant_load_max,
     )
     return ImprovedGSMC.from_problem(
         problem, plans[0], plant=box, c_per_s=setting.c_per_s,
         reaching_margin=setting.reaching_margin,
         boundary_layer_rad_s=setting.boundary_layer_rad_s, gain_floor=floor,
-        friction_rest_speed_rad_s=SIGN_VELOCITY_MIN_RAD_S if friction else 0.0,
+        friction_rest_speed_rad_s=SIGN_VELOCITY_MIN_RAD_S if pb.has_coulomb and friction
+        else 0.0,
         forcing_table=_forcing_tables(plans, t_grid, setting.c_per_s, sample_average, ts),
     )
 
@@ -598,7 +627,8 @@ _box_law = box_controller
 def check_plans(
     problem: Problem, boxes, direction: float, setting: Setting, floor: float,
     options: SimulationOptions, tolerance_rad: float, *, sample_average: bool = True,
-    seed: int = 0, rounds: int = CERT_ROUNDS, start_rad=None, limit: bool = True,
+    seed: int = 0, rounds: int = CERT_ROUNDS, start_rad=None, start_rad_s=None,
+    limit: bool = True,
 ) -> PlanCheck:
     """Plan each box's move and raise its plan margin until the plan passes its check.
 
@@ -620,12 +650,13 @@ def check_plans(
     Parameters
     ----------
     problem : Problem
-    boxes : sequence of 4- or 6-tuples, length n
+    boxes : sequence of 4-, 6- or 8-tuples, length n
         (beta_min, beta_max, alpha_min, alpha_max) of each plant's box, or with
         (coulomb_min, coulomb_max) after them: the plans and the law then carry
         that friction interval (compensated, d_law = D); with 4 values on a
         problem with dry friction the friction is counted in d (D + coulomb_max)
-        and the check's plants take the problem's friction interval.
+        and the check's plants take the problem's friction interval. 8 values: the
+        box's own load interval (constant_load_min, constant_load_max) last.
     direction : float
         +1 forward, -1 back.
     setting : Setting
@@ -639,8 +670,13 @@ def check_plans(
         Settling band, rad.
     start_rad : array_like, shape (n,), optional
         Where each box's move starts in its frame (the plan starts at 0), as the
-        controller knows it (the encoder's reading): the check's plants start there,
-        at rest. Default 0.
+        controller knows it (the encoder's reading): the check's plants start there.
+        Default 0.
+    start_rad_s : array_like, shape (n,), optional
+        A bound on each box's plant's speed at the start, rad/s (a move that starts
+        where the last one stopped: the law may still hold it in a small limit cycle).
+        Where it is > 0 every check plant runs twice, starting at +bound and at
+        -bound. Default 0: at rest.
     limit : bool, default True
         Refuse a batch beyond the request caps (:func:`adapt` checks the largest
         before its first move, naming its parameters, and passes False).
@@ -653,12 +689,14 @@ def check_plans(
 
     boxes = [tuple(float(v) for v in b) for b in boxes]
     starts = [0.0] * len(boxes) if start_rad is None else [float(x) for x in start_rad]
-    keys = list(zip(boxes, starts, strict=True))
+    speeds = [0.0] * len(boxes) if start_rad_s is None else [abs(float(x)) for x in start_rad_s]
+    keys = list(zip(boxes, starts, speeds, strict=True))
     distinct = sorted(set(keys))
     if len(distinct) < len(boxes):  # equal boxes (the prior on move 1) checked once
-        one = check_plans(problem, [b for b, _ in distinct], direction, setting, floor,
+        one = check_plans(problem, [b for b, _, _ in distinct], direction, setting, floor,
                           options, tolerance_rad, sample_average=sample_average, seed=seed,
-                          rounds=rounds, start_rad=[x for _, x in distinct], limit=limit)
+                          rounds=rounds, start_rad=[x for _, x, _ in distinct],
+                          start_rad_s=[v for _, _, v in distinct], limit=limit)
         where = {key: j for j, key in enumerate(distinct)}
         at = [where[key] for key in keys]
         return PlanCheck([one.plans[j] for j in at], one.plan_margin[at], one.checked[at],
@@ -668,9 +706,12 @@ def check_plans(
     t_grid = np.arange(options.n_samples(ts) + 1) * ts
     u_lim = min(problem.input.u_max, -problem.input.u_min)
     u_guarded = (1.0 - CERT_INPUT_GUARD) * u_lim
-    separate = len(boxes[0]) == 6 if boxes else False
+    separate = len(boxes[0]) >= 6 if boxes else False
     d_law = problem.plant.disturbance_max if separate else identification_bound(problem)
     cases = _check_cases()
+    moving = any(v > 0 for v in speeds)
+    if moving:  # each case twice: starting at +bound, then at -bound
+        cases = list(cases) * 2
     points = _unit_points_check(problem)
     margin = np.full(n, float(setting.plan_margin))
     used = margin.copy()  # the margin of the plan kept in plans[i]
@@ -703,8 +744,14 @@ def check_plans(
         test_plans = [plans[i] for i in owner_box]
         law = _box_law(problem, test_plans, [boxes[i] for i in owner_box], setting, floor,
                        t_grid, sample_average, d_law)
+        speed = None
+        if moving:  # the plants' order in a box: points, then cases (+bound half first)
+            half = len(cases) // 2
+            sign = np.where(np.arange(owner.size) % len(cases) < half, 1.0, -1.0)
+            speed = sign * np.asarray(speeds)[owner_box]
         metrics = simulate(law, test, options, tolerance_rad=tolerance_rad,
-                           start_rad=np.asarray(starts)[owner_box], limit=limit).metrics
+                           start_rad=np.asarray(starts)[owner_box], start_rad_s=speed,
+                           limit=limit).metrics
         done_rounds += 1
         deadline = np.array([p.duration_s for p in test_plans])
         on_time = metrics.settling_time_s <= deadline + band_time_s(setting)  # NaN (never): False
@@ -804,7 +851,7 @@ def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
 
     boxes = [tuple(float(v) for v in b) for b in boxes]
     n = len(boxes)
-    separate = len(boxes[0]) == 6
+    separate = len(boxes[0]) >= 6
     rng = np.random.default_rng(seed)
     points = rng.uniform(0.0, 1.0, (n, int(n_points), 4))
     test, owner = box_test_plants(problem, boxes, points, list(cases), separate=separate,
@@ -849,10 +896,7 @@ def audit_adapt(problem: Problem, result: AdaptResult, *, n_points: int = 200,
     audits = []
     for k in range(result.n_moves):
         direction = 1.0 if k % 2 == 0 else -1.0
-        boxes = result.boxes[k]
-        if result.friction == "separate":
-            boxes = np.concatenate([boxes, result.coulomb_boxes[k]], axis=1)
-        boxes = [tuple(b) for b in boxes]
+        boxes = result.planned_boxes(k)
         plans = robust_plans(problem, boxes, result.plan_margin[k], direction)
         floor = 0.0 if result.gain_floor is None else float(result.gain_floor[k])
         audits.append(audit_plans(problem, boxes, plans, result.setting, floor, options,
@@ -921,6 +965,7 @@ def adapt(
     reaching_floor: bool = True,
     separate_friction: bool = True,
     consecutive: bool = True,
+    learn_load: bool = True,
     limit: bool = True,
     limit_names: dict | None = None,
 ) -> AdaptResult:
@@ -979,6 +1024,14 @@ def adapt(
         start's position inside its count and its speed as unknown, the speed
         within what the plant had left at the end of the last move). False: every
         move starts on its nominal start exactly, on a count's edge, at rest.
+    learn_load : bool, default True
+        On a problem with a constant-load interval (gravity over a payload range):
+        learn the load as an unknown of its own from every log, together with the
+        logs before it (:func:`refine_friction` with ``earlier``: one move up cannot
+        tell drag from gravity, a move up and one down can), and plan and control
+        each move on the learnt interval. Not with the friction counted in d
+        (``separate_friction`` False on a problem with friction). False: the
+        problem's interval, a known-sign term, on every move.
     limit : bool, default True
         Refuse moves whose batches are beyond the request caps (docs/simulation.md),
         before any grid is built: the K moves of the n plants with their histories,
@@ -1017,6 +1070,10 @@ def adapt(
     prior = (pb.beta_min, pb.beta_max, pb.alpha_min, pb.alpha_max)
     separate = bool(separate_friction and pb.has_coulomb)
     coulomb_prior = (pb.coulomb_min, pb.coulomb_max)
+    load_prior = (pb.constant_load_min, pb.constant_load_max)
+    learn_load = bool(learn_load and pb.has_constant_load and load_prior[1] > load_prior[0]
+                      and (separate or not pb.has_coulomb))
+    refine = separate or learn_load  # an LP box per plant after the polygon cut
     later = setting if later_setting is None else later_setting
     margin = setting.plan_margin
     fixed = robust_t_f_s(problem, prior, margin)
@@ -1037,7 +1094,9 @@ def adapt(
               runs=(int(moves), names["moves"]), limit=limit)
     check_run(n, horizon_s, ts, substeps, 0, names, plants=corners, limit=limit)
     if certify:
-        per_box = len(_unit_points_check(problem)) * len(_check_cases())
+        # consecutive moves: every case from +- the start speed bound (x 2)
+        per_box = (len(_unit_points_check(problem)) * len(_check_cases())
+                   * (2 if consecutive else 1))
         check_run(per_box * n, horizon_s, ts, substeps, 0,
                   {**names, "n": f"{per_box} check plants x {n} boxes, {names['n']}"},
                   limit=limit)
@@ -1052,12 +1111,18 @@ def adapt(
     d_law = pb.disturbance_max if separate else d_id
     own_c = own_friction(problem, plants) if pb.has_coulomb else None
     # every plant's own optimum (its degenerate box) in one batched solve
+    own_load = (np.asarray(plants.constant_load, dtype=float) if learn_load else None)
+    if learn_load and own_c is None:
+        own_c_cols = [np.zeros(n), np.zeros(n)]
+    else:
+        own_c_cols = [] if own_c is None else [own_c[:, 0], own_c[:, 1]]
     own_boxes = np.column_stack([plants.beta, plants.beta, plants.alpha, plants.alpha]
-                                + ([] if own_c is None else [own_c[:, 0], own_c[:, 1]]))
+                                + own_c_cols + ([] if own_load is None else [own_load, own_load]))
     own = robust_times_s(problem, own_boxes, later.plan_margin)
     prior_poly = Polygon.from_box(*prior)
     polys = [prior_poly] * n
-    boxes = [prior + coulomb_prior if separate else prior] * n
+    boxes = [prior + (coulomb_prior if refine else ()) + (load_prior if learn_load else ())] * n
+    earlier: list = [None] * n  # each plant's inequalities of its moves so far (refine)
     shape = (int(moves), n)
     planned, settle, max_u = np.empty(shape), np.empty(shape), np.empty(shape)
     inside = np.zeros(shape, dtype=bool)
@@ -1067,6 +1132,7 @@ def adapt(
     checked = np.zeros(shape, dtype=bool)
     all_boxes = np.empty(shape + (4,))
     coulomb_boxes = np.empty(shape + (2,)) if pb.has_coulomb else None
+    load_boxes = np.empty(shape + (2,)) if learn_load else None
     history_polys = []
     prior_dict = dict(zip(BOX_KEYS, prior, strict=True))
     # where each plant is (absolute, rad) and how fast it moves when a move ends
@@ -1085,7 +1151,9 @@ def adapt(
         if certify:
             cert = check_plans(problem, boxes, direction, st, floor, options, tolerance_rad,
                                sample_average=sample_average, seed=1000 + k,
-                               start_rad=start_known[k], limit=False)  # checked above
+                               start_rad=start_known[k],
+                               start_rad_s=np.abs(omega_end) if consecutive else None,
+                               limit=False)  # checked above (x 2 with start speeds)
             plans, margins[k], checked[k] = cert.plans, cert.plan_margin, cert.checked
         else:
             plans = robust_plans(problem, boxes, st.plan_margin, direction)
@@ -1104,6 +1172,9 @@ def adapt(
             coulomb_boxes[k] = bx[:, 4:6] if separate else coulomb_prior
             inside[k] &= ((coulomb_boxes[k, :, 0] <= own_c[:, 0])
                           & (own_c[:, 1] <= coulomb_boxes[k, :, 1]))
+        if load_boxes is not None:
+            load_boxes[k] = bx[:, 6:8]
+            inside[k] &= (bx[:, 6] <= own_load) & (own_load <= bx[:, 7])
         law = _box_law(problem, plans, boxes, st, floor, t_grid, sample_average, d_law)
         # the move's frame: its plan starts at 0 at the nominal start (0 or r); the plant
         # starts where the last move left it (consecutive) or on the start exactly
@@ -1130,20 +1201,25 @@ def adapt(
         else:
             start_speed = np.zeros(n)
             theta_end = np.full(n, origin + problem.move.distance_rad * direction)
-        # the known constant load (gravity) is a term of its own, not part of |d|
-        load = (pb.constant_load_min, pb.constant_load_max)
+        # the constant load (gravity) is a term of its own, not part of |d|: for the
+        # polygon cut a known-sign interval (each plant's learnt one, else the problem's)
+        load = ((np.array([b[6] for b in boxes]), np.array([b[7] for b in boxes]))
+                if learn_load else load_prior)
         offset = START_ANYWHERE if consecutive else START_ON_EDGE
         cons = move_constraints(counts, hist.u_applied, ts, counts_rev, d_id, prior_dict,
                                 constant_load=load, start_offset_counts=offset,
                                 start_speed_max=start_speed)
         ids = identify(cons, polys, clamps=[tuple(b[:4]) for b in boxes])
-        if separate:  # (beta, alpha, f_c) on each polygon's box, |d| <= D (LPs per plant)
+        if refine:  # (beta, alpha, f_c[, L]) on each polygon's box, |d| <= D (LPs per plant)
             # the simulator's friction is f_c sgn(theta') exactly (stiction, no smoothing)
             ids = [refine_friction(r, counts[:, i], hist.u_applied[:, i], ts, counts_rev,
-                                   pb.disturbance_max, boxes[i][4:6], constant_load=load,
+                                   pb.disturbance_max if separate else d_id, boxes[i][4:6],
+                                   constant_load=boxes[i][6:8] if learn_load else load_prior,
                                    start_offset_counts=offset,
-                                   start_speed_max=float(start_speed[i]))
+                                   start_speed_max=float(start_speed[i]),
+                                   learn_load=learn_load, earlier=earlier[i])
                    for i, r in enumerate(ids)]
+            earlier = [r if r.consistent else earlier[i] for i, r in enumerate(ids)]
         consistent[k] = [r.consistent for r in ids]
         polys = [r.polygon if r.consistent else polys[i] for i, r in enumerate(ids)]
         boxes = [tuple(r.box) if r.consistent else boxes[i] for i, r in enumerate(ids)]
@@ -1159,7 +1235,7 @@ def adapt(
                        friction=None if not pb.has_coulomb
                        else ("separate" if separate else "in d"),
                        band=settle_band.to_dict(), substeps=int(options.substeps),
-                       start_rad=start_known)
+                       start_rad=start_known, load_boxes=load_boxes)
 
 
 def robust_plan(problem: Problem, box, margin: float, direction: float = 1.0) -> Trajectory:
