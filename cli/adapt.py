@@ -240,9 +240,11 @@ def _check_text(result) -> str:
     """What the pre-move check found: which moves' plans did not pass it."""
     from ballscrew_opt.studies.adapt import CERT_INPUT_GUARD, band_time_s
 
+    layer = (" plus the boundary layer's beta_max phi / K"
+             if result.setting.boundary_layer_rad_s > 0 else "")
     rule = (f"its plants (box corners and centre x 7 disturbance cases) ask at most "
             f"{100 * (1 - CERT_INPUT_GUARD):g} % of the limit and settle within "
-            f"{1e3 * band_time_s(result.setting):.3g} ms (1/c) of the planned end")
+            f"{1e3 * band_time_s(result.setting):.3g} ms (1/c){layer} of the planned end")
     failed = (~result.checked).sum(axis=1)
     if not failed.any():
         return f"every plan passed its pre-move check: {rule}."

@@ -433,9 +433,14 @@ CERT_INPUT_GUARD = 2e-3
 BAND_TIME_CONSTANTS = 1.0
 
 
-def band_time_s(setting: Setting) -> float:
-    """How long after the planned end a checked plan's plants may settle, s."""
-    return BAND_TIME_CONSTANTS / float(setting.c_per_s)
+def band_time_s(setting: Setting, layer_time_s=0.0):
+    """How long after the planned end a checked plan's plants may settle, s: 1/c, plus
+    the boundary layer's own time ``layer_time_s`` (:func:`layer_time_s`; 0 for sgn).
+
+    Inside a layer of width phi, s decays at the rate K / (beta phi) before e decays
+    at c (the two time constants add); with sgn (phi = 0) only the 1/c remains.
+    """
+    return BAND_TIME_CONSTANTS / float(setting.c_per_s) + layer_time_s
 
 
 def _unit_points_check(problem: Problem) -> np.ndarray:
@@ -523,6 +528,97 @@ def zoh_reaching_floor(problem: Problem, c_per_s: float) -> float:
     return 0.5 * float(c_per_s) * problem.controller.sample_time_s * u_abs
 
 
+def zoh_layer_floor(box, c_per_s: float, sample_time_s: float, gain_floor: float,
+                    reaching_margin: float) -> np.ndarray:
+    """The smallest boundary layer phi that keeps the held law from alternating at rest.
+
+    Inside the layer the law is linear in s = e' + c e: its velocity feedback is
+    beta_hat c (the equivalent control's -beta_hat c theta') plus K / phi, K the
+    switching gain at rest, max(gain_floor, eta) + D + dL (+ the friction's at rest).
+    Held over T_s on a plant of inertia beta >= beta_min, each sample multiplies the
+    velocity error by 1 - (beta_hat c + K / phi) T_s / beta; above 1 the factor is
+    negative and the input alternates sample by sample, above 2 the loop is unstable
+    and settles into a limit cycle at the layer's edge. Measured on the vertical Z
+    example (c = 314 1/s, phi = 2.18 rad/s, K = 0.35 + 0.03 N m with adapt's reaching
+    floor): u alternating 0.616 / -0.373 N m at rest, theta' +-3.26 rad/s. The floor
+    keeps the factor >= 0 at beta_min:
+
+        phi >= K T_s / (beta_min - beta_hat c T_s)
+
+    (no floor where beta_min <= beta_hat c T_s: there c T_s is too large for any phi).
+
+    Parameters
+    ----------
+    box : PlantArrays
+        The law's boxes (arrays of shape (n,) or floats).
+    c_per_s, sample_time_s, gain_floor, reaching_margin : float
+        c (1/s), T_s (s), the floor of the gain's model-error part and eta (input units).
+
+    Returns
+    -------
+    ndarray, shape (n,), rad/s (0 where there is none)
+    """
+    from ballscrew_opt.control.sliding import LawTerms
+
+    terms = LawTerms.from_box(box)
+    k_rest = _rest_gain(terms, gain_floor, reaching_margin)
+    beta_min = np.asarray(box.beta_min, dtype=float)
+    room = beta_min - np.asarray(terms.centre_w, dtype=float) * float(c_per_s) * sample_time_s
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.where(room > 0, k_rest * sample_time_s / room, 0.0)
+    return np.atleast_1d(phi)
+
+
+def _rest_gain(terms, gain_floor: float, reaching_margin: float) -> np.ndarray:
+    """K at rest: max(gain_floor, eta) + D + dL (+ the dry friction's at rest)."""
+    k_rest = max(float(gain_floor), float(reaching_margin)) + np.asarray(terms.gain_0, float)
+    if terms.friction is not None:
+        k_rest = k_rest + np.asarray(terms.friction[2][1], dtype=float)
+    return np.atleast_1d(k_rest)
+
+
+def _law_box(problem: Problem, boxes, d_law: float):
+    """The boxes (4, 6 or 8 values each) as the law's PlantArrays."""
+    from ballscrew_opt.spec import PlantArrays
+
+    bx = np.asarray(boxes, dtype=float)
+    bx = bx.reshape(-1, bx.shape[-1])
+    friction = bx.shape[1] >= 6
+    own_load = bx.shape[1] == 8
+    pb = problem.plant
+    return PlantArrays(
+        beta_min=bx[:, 0], beta_max=bx[:, 1], alpha_min=bx[:, 2], alpha_max=bx[:, 3],
+        disturbance_max=float(d_law),
+        coulomb_min=bx[:, 4] if friction else 0.0, coulomb_max=bx[:, 5] if friction else 0.0,
+        constant_load_min=bx[:, 6] if own_load else pb.constant_load_min,
+        constant_load_max=bx[:, 7] if own_load else pb.constant_load_max,
+    )
+
+
+def box_boundary_layer(problem: Problem, box, setting: Setting, floor: float) -> np.ndarray:
+    """The boundary layer the box's law uses, rad/s, shape (n,): the setting's phi
+    widened to :func:`zoh_layer_floor`; 0 (sgn) stays 0."""
+    phi = float(setting.boundary_layer_rad_s)
+    n = np.atleast_1d(np.asarray(box.beta_min)).size
+    if phi <= 0:
+        return np.zeros(n)
+    ts = problem.controller.sample_time_s
+    return np.maximum(phi, zoh_layer_floor(box, setting.c_per_s, ts, floor,
+                                           setting.reaching_margin))
+
+
+def layer_time_s(problem: Problem, boxes, setting: Setting, floor: float,
+                 d_law: float) -> np.ndarray:
+    """The boundary layer's own time beta_max phi / K of each box's law, s, shape (n,)
+    (0 for sgn): the part of :func:`band_time_s` beyond 1/c."""
+    from ballscrew_opt.control.sliding import LawTerms
+
+    box = _law_box(problem, boxes, d_law)
+    phi = box_boundary_layer(problem, box, setting, floor)
+    k_rest = _rest_gain(LawTerms.from_box(box), floor, setting.reaching_margin)
+    return np.asarray(box.beta_max, dtype=float) * phi / k_rest
+
+
 @dataclass(frozen=True)
 class PlanCheck:
     """Plans of one move, each checked on plants of its box x disturbance cases.
@@ -577,7 +673,9 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
     SIGN_VELOCITY_MIN_RAD_S (1 rad/s: a real friction, Stribeck or a reversal
     within the sample, and the simulator's f_c tanh(theta'/0.1 rad/s) are smaller
     there than f_c; compensating c_hat down to theta' = 0 pushed the +-D plants of
-    a narrow f_c box along the band: 4 of 48 check plants never settled).
+    a narrow f_c box along the band: 4 of 48 check plants never settled). A boundary
+    layer phi > 0 is widened per box to at least :func:`zoh_layer_floor` (phi = 0,
+    the paper's sgn, is kept).
 
     Parameters
     ----------
@@ -595,25 +693,17 @@ def box_controller(problem, plans, boxes, setting, floor, t_grid, sample_average
         D of the law, input units.
     """
     from ballscrew_opt.control.sliding import ImprovedGSMC
-    from ballscrew_opt.spec import PlantArrays
 
     ts = problem.controller.sample_time_s
-    bx = np.asarray(boxes, dtype=float)
-    bx = bx.reshape(-1, bx.shape[-1])
-    friction = bx.shape[1] >= 6
-    own_load = bx.shape[1] == 8
+    box = _law_box(problem, boxes, d_law)
+    friction = np.asarray(boxes, dtype=float).shape[-1] >= 6
     pb = problem.plant
-    box = PlantArrays(
-        beta_min=bx[:, 0], beta_max=bx[:, 1], alpha_min=bx[:, 2], alpha_max=bx[:, 3],
-        disturbance_max=float(d_law),
-        coulomb_min=bx[:, 4] if friction else 0.0, coulomb_max=bx[:, 5] if friction else 0.0,
-        constant_load_min=bx[:, 6] if own_load else pb.constant_load_min,
-        constant_load_max=bx[:, 7] if own_load else pb.constant_load_max,
-    )
+    # the held law must not alternate at rest (a limit cycle): phi >= zoh_layer_floor
+    phi = box_boundary_layer(problem, box, setting, floor)
     return ImprovedGSMC.from_problem(
         problem, plans[0], plant=box, c_per_s=setting.c_per_s,
         reaching_margin=setting.reaching_margin,
-        boundary_layer_rad_s=setting.boundary_layer_rad_s, gain_floor=floor,
+        boundary_layer_rad_s=phi, gain_floor=floor,
         friction_rest_speed_rad_s=SIGN_VELOCITY_MIN_RAD_S if pb.has_coulomb and friction
         else 0.0,
         forcing_table=_forcing_tables(plans, t_grid, setting.c_per_s, sample_average, ts),
@@ -754,7 +844,9 @@ def check_plans(
                            limit=limit).metrics
         done_rounds += 1
         deadline = np.array([p.duration_s for p in test_plans])
-        on_time = metrics.settling_time_s <= deadline + band_time_s(setting)  # NaN (never): False
+        band = band_time_s(setting, layer_time_s(problem, [boxes[i] for i in todo], setting,
+                                                 floor, d_law)[owner])
+        on_time = metrics.settling_time_s <= deadline + band  # NaN (never): False
         u_max = np.full(len(todo), -np.inf)
         np.maximum.at(u_max, owner, metrics.max_abs_u_requested)
         late = np.zeros(len(todo), dtype=bool)
@@ -879,7 +971,8 @@ def audit_plans(problem: Problem, boxes, plans, setting: Setting, floor: float,
     latest = np.full(n, -np.inf)
     np.maximum.at(latest, owner, late_s)
     over = np.bincount(owner, metrics.max_abs_u_requested > u_lim, minlength=n).astype(int)
-    late = np.bincount(owner, late_s > band_time_s(setting), minlength=n).astype(int)
+    band = band_time_s(setting, layer_time_s(problem, boxes, setting, floor, d_law))
+    late = np.bincount(owner, late_s > band[owner], minlength=n).astype(int)
     return Audit(int(n_points) * len(cases), u_max, latest, over, late)
 
 
