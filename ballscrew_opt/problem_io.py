@@ -318,21 +318,6 @@ def _input_unit(problem: Problem) -> str:
 MAX_SPEC_FILE_BYTES = 1 << 20
 
 
-def file_kind(mode: int) -> str:
-    """What a non-regular file is, for messages ("a FIFO", "a directory", ...)."""
-    import stat
-
-    if stat.S_ISDIR(mode):
-        return "a directory"
-    if stat.S_ISFIFO(mode):
-        return "a FIFO"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "not a regular file"
-
-
 def read_text_file(path: str | Path, kind: str, max_bytes: int = MAX_SPEC_FILE_BYTES) -> str:
     """The text of a regular UTF-8 file of at most ``max_bytes`` (a BOM is dropped).
 
@@ -366,6 +351,8 @@ def read_text_file(path: str | Path, kind: str, max_bytes: int = MAX_SPEC_FILE_B
     if stat.S_ISDIR(mode):
         raise SpecError(f"{file}: is a directory, not a {kind}") from None
     if not stat.S_ISREG(mode):
+        from ballscrew_opt.files import file_kind
+
         raise SpecError(f"{file}: is {file_kind(mode)}; a {kind} must be a regular file")
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
@@ -377,6 +364,8 @@ def read_text_file(path: str | Path, kind: str, max_bytes: int = MAX_SPEC_FILE_B
         with os.fdopen(handle, "rb") as stream:
             info = os.fstat(stream.fileno())
             if not stat.S_ISREG(info.st_mode):
+                from ballscrew_opt.files import file_kind
+
                 raise SpecError(f"{file}: is {file_kind(info.st_mode)}; a {kind} must be a "
                                 "regular file")
             if info.st_size > max_bytes:

@@ -185,6 +185,10 @@ class BsoptCommand(TyperCommand):
     def get_params(self, ctx):  # noqa: D401 - click's signature
         return _plain_values(super().get_params(ctx))
 
+    def invoke(self, ctx):  # noqa: D401 - click's signature
+        _command[0] = ctx.info_name  # the advice of an out-of-memory line names its flags
+        return super().invoke(ctx)
+
 
 class BsoptGroup(TyperGroup):
     """A TyperGroup whose errors are one line each, in CliRunner and in a shell."""
@@ -301,12 +305,29 @@ def _end_of_run(previous: dict) -> None:
         signal.signal(number, signal.SIG_IGN if _console[0] else handler)
 
 
+#: The command being run (set by BsoptGroup.invoke), for advice that names its flags.
+_command: list[str | None] = [None]
+#: What each command can ask less of, in its own flags.
+_LESS = {
+    "simulate": ("fewer plants with --n", "a shorter --horizon"),
+    "tune": ("fewer plants with --n", "a shorter --horizon"),
+    "adapt": ("fewer plants with --n", "a shorter --horizon", "fewer --moves"),
+    "report": ("fewer Monte Carlo plants with --monte-carlo", "fewer --intervals"),
+    "table1": ("a shorter --horizon",),
+    "solve": ("fewer intervals with -N or --intervals",),
+}
+
+
 def _out_of_memory(exc: MemoryError) -> str:
-    """The one line of a MemoryError (``bsopt simulate --n 1e9 --no-limit``)."""
+    """The one line of a MemoryError (``bsopt simulate --n 1e9 --no-limit``), with the
+    advice in the flags of the command that was run."""
     exc.__traceback__ = None  # let the frames' arrays go before anything else is made
     what = " ".join(str(exc).split()) or "an allocation failed"
-    return (f"out of memory: {what}; ask for less (fewer plants with --n, a shorter "
-            "--horizon, or keep the request limits: drop --no-limit)")
+    less = list(_LESS.get(_command[0] or "", ("a smaller problem",)))
+    if _command[0] in ("simulate", "tune", "adapt", "report", "table1"):
+        less.append("keep the request limits: drop --no-limit")
+    return f"out of memory: {what}; ask for less ({', '.join(less[:-1])}" + (
+        f", or {less[-1]})" if len(less) > 1 else f"{less[-1]})")
 
 
 def _interrupted(signum: int) -> int:

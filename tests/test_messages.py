@@ -195,3 +195,20 @@ def test_a_1e_minus_30_m_screw_prints_a_short_speed(tmp_path):
     # n_cr ~ d / L^2: 2.4e63 rpm for a 1e-30 m screw
     assert re.search(r"20 mm x 1e-30 m screw allows about 2\.414\d\de\+63 rpm = "
                      r"2\.52\d\d\de\+62 rad/s", warning[0]), warning[0]
+
+
+@pytest.mark.parametrize("command, advice", [
+    ("simulate", "(fewer plants with --n, a shorter --horizon, or keep the request limits: "
+                 "drop --no-limit)"),
+    ("solve", "(fewer intervals with -N or --intervals)"),
+    ("size", "(a smaller problem)"),
+])
+def test_out_of_memory_advice_names_only_the_flags_of_the_command_run(command, advice):
+    from bsopt import app as cli_app
+
+    cli_app._command[0] = command
+    try:
+        line = cli_app._out_of_memory(MemoryError("Unable to allocate 80 GiB"))
+    finally:
+        cli_app._command[0] = None
+    assert line == f"out of memory: Unable to allocate 80 GiB; ask for less {advice}"

@@ -510,9 +510,11 @@ class TuneResult:
         # the band it was tuned for, in travel when the lead is known
         band = self.band
         if band is not None and band.metres is not None:
-            out["settle_band_m"] = band.metres
+            # 12 digits: the metres come back from rad x lead / 2 pi (1e-05, not
+            # 1.0000000000000001e-05, in the written file)
+            out["settle_band_m"] = float(f"{band.metres:.12g}")
         elif band is not None:
-            out["settle_band_rad"] = band.rad
+            out["settle_band_rad"] = float(f"{band.rad:.15g}")
         return out
 
     def to_dict(self) -> dict:
