@@ -76,12 +76,15 @@ from ballscrew_opt.simulation.plant import (
     coulomb_direction,
     resolve_stops,
     rk4_coefficients,
+    sample_coefficients,
 )
 
-#: Plants per chunk of the batch path. Measured on the 2-core benchmark machine
-#: (benchmarks/bench_simulation.py, ``--chunks``): larger chunks amortise numpy's
-#: per-call overhead, smaller ones keep the working set in cache; 4096 was best.
-CHUNK_PLANTS = 4096
+#: Plants per chunk of the batch path. Larger chunks amortise numpy's per-call
+#: overhead, smaller ones keep the working set in cache. Measured on the 2-core
+#: benchmark machine (issue 18 item 8): 32,768 Monte Carlo plants x 0.4 s took 0.80,
+#: 0.74, 0.70 and 0.77 s in chunks of 4096, 8192, 16384 and 32768 (4096 was best
+#: before the sample's substeps became one map: fewer operations per call).
+CHUNK_PLANTS = 16384
 #: Samples per metrics block; the block buffers hold 3-5 arrays of this many
 #: samples x the chunk (about 16 MB at 4096 plants).
 BLOCK_SAMPLES = 128
@@ -276,8 +279,9 @@ def estimate(
     else:
         seconds = big_n * (chunks * (COST_PER_CHUNK_SAMPLE_S + s * COST_PER_CHUNK_SUBSTEP_S)
                            + n * s * COST_PER_PLANT_SUBSTEP_S)
-    nodes = 2.0 * s + 1.0
-    buffers = chunk * 8.0 * (5 * (BLOCK_SAMPLES + 1) + 2 * nodes + BLOCK_SAMPLES * nodes + 40)
+    # the block buffers (5 rows of the block), the sinusoid's tables (5 more, the worst
+    # case of every plant a sinusoid), the friction plants' node drives, and vectors
+    buffers = chunk * 8.0 * (10 * (BLOCK_SAMPLES + 1) + 3 * (2.0 * s + 1.0) + 40)
     memory = (n * BYTES_PER_PLANT + buffers + 24.0 * (big_n + 1)
               + float(history_plants) * BYTES_PER_HISTORY_SAMPLE * (big_n + 1))
     return Estimate(seconds, memory, int(n_samples))
@@ -775,11 +779,11 @@ class _Chunk:
         self.o_amp, self.o_const = -opp[o_pos], self.const[o_pos]
         k = self.key
         self.n_sin = int(np.sum(k <= 1))
+        self.n_sin_free = int(np.sum(k == 0))  # sinusoid plants without dry friction
         c_idx = np.flatnonzero((k == 1) | (k == 2))
         self.c_lo, self.c_hi = ((int(c_idx[0]), int(c_idx[-1]) + 1) if c_idx.size else (0, 0))
         r_pos = np.flatnonzero(self.rnd != 0)
         self.r_pos = _slice_or_index(r_pos) if r_pos.size else None
-        self.r_sin = bool(r_pos.size and np.any(k[r_pos] <= 1))
         if r_pos.size:
             src = self.index[r_pos]  # global positions in the random stream of each sample
             self.r_lo, self.r_hi = int(src.min()), int(src.max()) + 1
@@ -793,7 +797,6 @@ class _Chunk:
         n = self.index.size
         big_n, ts, subs = sim.n_samples, sim.ts, opts.substeps
         h = ts / subs
-        nodes = 2 * subs + 1
         block = max(1, min(BLOCK_SAMPLES, big_n))
         keep_hist = self.hist_cols.size > 0
         add, sub, mul, div, copyto = np.add, np.subtract, np.multiply, np.divide, np.copyto
@@ -816,43 +819,63 @@ class _Chunk:
         if keep_hist:
             sim.h_theta[0, self.hist_dest] = th[self.hist_cols]
             sim.h_omega[0, self.hist_dest] = om[self.hist_cols]
-        # drives u + d_time at the RK4 nodes: one row per node when sinusoid plants
-        # need their own node values, else one row for every node
-        ns = self.n_sin
-        drive = np.empty((nodes if ns else 1, n))
-        rows = [drive[r] for r in range(drive.shape[0])]
+        alpha, inv_beta = self.alpha, self.inv_beta
+        # Every plant without dry friction: the sample's substeps as one linear map
+        # (plant.sample_coefficients) of theta'_k and the held drive D = u + d - L
+        # (d's held part: constant, random, opposing), plus for a sinusoid plant
+        # (columns :nf) the terms of S_k = sin(w t_k + phi), C_k = cos(w t_k + phi)
+        ns, nf = self.n_sin, self.n_sin_free
+        sample = sample_coefficients(alpha, inv_beta, h, subs, self.w2 if ns else None)
+        s_a, s_b, s_c, s_e = sample["A"], sample["B"], sample["C"], sample["E"]
+        drive = np.empty(n)  # D
+        tpb = self.const.copy()  # d's held part (constant + random + opposing)
+        t_buf, t_tmp = np.empty(n), np.empty(n)
         if ns:
-            node_rows = [(rows[2 * j], rows[2 * j + 1], rows[2 * j + 2]) for j in range(subs)]
-        else:
-            node_rows = [(rows[0], rows[0], rows[0])] * subs
-        tpb = self.const.copy()  # time part without the sinusoid (constant + random)
-        tps_blk = np.empty((block, nodes, ns)) if ns else None
-        t_blk = np.empty((block, nodes)) if ns else None
-        # Dry friction: vp = -F s on the friction slice over each step, s fixed before it
-        # (plant.coulomb_direction), the stops in it resolved after it
-        # (plant.resolve_stops); exactly 0 elsewhere
+            # S, C of the block's samples by angle addition from the block's first
+            # instant: sin(w (t_k0 + j Ts) + phi) = S_k0 cos(w j Ts) + C_k0 sin(w j Ts),
+            # the table of cos/sin(w j Ts) made once (2 sin per plant and block, not 5
+            # per sample); the map's sinusoid terms P S + Q C of the block are then
+            # cos(w j Ts) (P S_k0 + Q C_k0) + sin(w j Ts) (P C_k0 - Q S_k0)
+            w_s, ph_s = self.w2[:ns], self.phase[:ns]
+            lag = w_s * (np.arange(block) * ts)[:, None]
+            cos_j, sin_j = np.cos(lag), np.sin(lag)
+            amp_f = self.amp[:nf]
+            p_w, q_w = amp_f * sample["P_w"][:nf], amp_f * sample["Q_w"][:nf]
+            p_t, q_t = amp_f * sample["P_t"][:nf], amp_f * sample["Q_t"][:nf]
+            g_w_blk, g_t_blk = np.empty((block, nf)), np.empty((block, nf))
+            g_tmp = np.empty((block, max(nf, ns - nf)))
+        # Dry friction (columns c_lo:c_hi): every RK4 step on its own, its direction
+        # fixed before it (plant.coulomb_direction: -F s held over the step), the stops
+        # in it resolved after it (plant.resolve_stops); the sinusoid ones among them
+        # (columns c_lo:ns) with their drive at the step's three nodes
         c_lo, c_hi = self.c_lo, self.c_hi
         coul_on = c_hi > c_lo
-        vp = np.zeros(n)
-        vp_c = vp[c_lo:c_hi]
-        c_f = self.coulomb[c_lo:c_hi]
-        c_alpha, c_inv_beta = self.alpha[c_lo:c_hi], self.inv_beta[c_lo:c_hi]
-        c_th, c_om = th[c_lo:c_hi], om[c_lo:c_hi]
-        alpha, inv_beta = self.alpha, self.inv_beta
-
-        coefficients = rk4_coefficients(alpha, inv_beta, h)
-        w_w, w_0, w_m, w_e = (coefficients[k] for k in ("W_w", "W_0", "W_m", "W_e"))
-        t_w, t_0, t_m, t_e = (coefficients[k] for k in ("T_w", "T_0", "T_m", "T_e"))
-        w_d, t_d = w_0 + w_m + w_e, t_0 + t_m + t_e  # one drive at every node
-        d0_buf, dm_buf, de_buf = np.empty(n), np.empty(n), np.empty(n)
-        t_buf, t_tmp = np.empty(n), np.empty(n)
-
-        def step_drive(d, out):
-            """The step's drive at a node: u + d - L, and the dry friction -F s."""
-            if coul_on:
-                add(d, vp, out)
-            else:
-                copyto(out, d)
+        if coul_on:
+            nc, n1 = c_hi - c_lo, ns - c_lo  # friction plants, of them with a sinusoid
+            cs = slice(c_lo, c_hi)
+            c_neg_f, c_f = -self.coulomb[cs], self.coulomb[cs]
+            c_alpha, c_inv_beta = alpha[cs], inv_beta[cs]
+            c_th, c_om = th[cs], om[cs]
+            c_drive = drive[cs]
+            c_th0, c_om0 = np.empty(nc), np.empty(nc)
+            c_state = [(np.empty(nc), np.empty(nc)) for _ in range(min(subs - 1, 2))]
+            step = rk4_coefficients(c_alpha, c_inv_beta, h)
+            k_w, k_t = step["W_w"], step["T_w"]
+            k_wd = step["W_0"] + step["W_m"] + step["W_e"]  # one drive at every node
+            k_td = step["T_0"] + step["T_m"] + step["T_e"]
+            vp, c_buf, c_tmp = np.empty(nc), np.empty(nc), np.empty(nc)
+            dd = np.empty((3, nc))  # the step's node drives with the friction
+            if n1:
+                # the sinusoid's three node terms of each step, per unit S_k and C_k
+                tau = np.array([[j * h, (j + 0.5) * h, (j + 1) * h] for j in range(subs)])
+                w_1, amp_1 = self.w2[c_lo:ns], self.amp[c_lo:ns]
+                node_cos = amp_1 * np.cos(w_1 * tau.reshape(-1, 1))
+                node_sin = amp_1 * np.sin(w_1 * tau.reshape(-1, 1))
+                node_drive = np.empty((3 * subs, nc))
+                sk_blk, ck_blk = np.empty((block, n1)), np.empty((block, n1))
+                node_tmp = np.empty((3 * subs, n1))
+                k1 = {name: step[name][:n1] for name in ("W_0", "W_m", "W_e", "T_0", "T_m",
+                                                         "T_e")}
 
         # random stream: positions k * n_total + global index, as the original drew them
         rng = None
@@ -896,20 +919,27 @@ class _Chunk:
             if per_plant:
                 f_blk = f_tab[k0:k0 + m][:, self.index]
                 fd_blk = fd_tab[k0:k0 + m][:, self.index]
-            if ns:  # sinusoid part of d at every RK4 node of the block's samples
-                t = np.arange(k0, k0 + m) * ts
-                t_nodes = t_blk[:m]
-                t_nodes[:, 0] = t
-                for j in range(subs):
-                    t0 = t + j * h
-                    add(t0, 0.5 * h, out=t_nodes[:, 2 * j + 1])
-                    add(t0, h, out=t_nodes[:, 2 * j + 2])
-                tps = tps_blk[:m]
-                mul(self.w2[:ns], t_nodes[:, :, None], out=tps)
-                add(tps, self.phase[:ns], out=tps)
-                np.sin(tps, out=tps)
-                mul(self.amp[:ns], tps, out=tps)
-                add(self.const[:ns], tps, out=tps)
+            if ns:  # the block's sinusoid terms of the map, and S_k, C_k of the friction ones
+                angle = w_s * (k0 * ts) + ph_s
+                s0, c0 = np.sin(angle), np.cos(angle)
+                cj, sj = cos_j[:m], sin_j[:m]
+                if nf:
+                    s0f, c0f, cjf, sjf = s0[:nf], c0[:nf], cj[:, :nf], sj[:, :nf]
+                    gt = g_tmp[:m, :nf]
+                    g_w, g_t = g_w_blk[:m], g_t_blk[:m]
+                    for g, p_s, q_c in ((g_w, p_w, q_w), (g_t, p_t, q_t)):
+                        mul(cjf, p_s * s0f + q_c * c0f, g)
+                        mul(sjf, p_s * c0f - q_c * s0f, gt)
+                        add(g, gt, g)
+                if ns > nf:
+                    s01, c01, cj1, sj1 = s0[nf:], c0[nf:], cj[:, nf:], sj[:, nf:]
+                    sk, ck, tmp = sk_blk[:m], ck_blk[:m], g_tmp[:m, :ns - nf]
+                    mul(s01, cj1, sk)
+                    mul(c01, sj1, tmp)
+                    add(sk, tmp, sk)
+                    mul(c01, cj1, ck)
+                    mul(s01, sj1, tmp)
+                    sub(ck, tmp, ck)
             for jb in range(m):
                 k = k0 + jb
                 if enc_step is not None:
@@ -949,52 +979,63 @@ class _Chunk:
                     tpb[r_pos] = r_tmp
                 if o_pos is not None:
                     tpb[o_pos] = o_const + o_amp * np.sign(u_app[o_pos])
-                # drive = u + d(t) at the nodes (d's time part only)
-                if ns:
-                    add(u_app[ns:], tpb[ns:], drive[:, ns:])
-                    if self.r_sin:
-                        tps_k = tps[jb] + (self.rnd * _full_xi(self, xi, n))[:ns]
-                    else:
-                        tps_k = tps[jb]
-                    add(u_app[:ns], tps_k, drive[:, :ns])
-                else:
-                    add(u_app, tpb, rows[0])
-                for d_start, d_mid, d_end in node_rows:
-                    if coul_on:
-                        c_th0, c_om0 = c_th.copy(), c_om.copy()
-                        c_dir, c_stuck = coulomb_direction(c_om0, d_start[c_lo:c_hi], c_f)
-                        mul(-c_f, c_dir, vp_c)
-                    # RK4 of plant.acceleration as its linear map (plant.rk4_coefficients):
-                    # theta first (it needs theta'_0), then theta'
-                    # plants with a held drive: one drive term; the sinusoid plants
-                    # (columns :ns) their three node drives (the same arithmetic per
-                    # plant whatever the chunk holds)
-                    step_drive(d_start, d0_buf)
-                    if ns:
-                        step_drive(d_mid, dm_buf)
-                        step_drive(d_end, de_buf)
-                        ss = slice(0, ns)
-                        mul(t_w[ss], om[ss], t_buf[ss])
-                        for coef, dd in ((t_0, d0_buf), (t_m, dm_buf), (t_e, de_buf)):
-                            mul(coef[ss], dd[ss], t_tmp[ss])
-                            add(t_buf[ss], t_tmp[ss], t_buf[ss])
-                        add(th[ss], t_buf[ss], th[ss])
-                        mul(w_w[ss], om[ss], om[ss])
-                        for coef, dd in ((w_0, d0_buf), (w_m, dm_buf), (w_e, de_buf)):
-                            mul(coef[ss], dd[ss], t_tmp[ss])
-                            add(om[ss], t_tmp[ss], om[ss])
-                    if ns < n:
-                        hs = slice(ns, n)
-                        mul(t_w[hs], om[hs], t_buf[hs])
-                        mul(t_d[hs], d0_buf[hs], t_tmp[hs])
-                        add(t_buf[hs], t_tmp[hs], t_buf[hs])
-                        add(th[hs], t_buf[hs], th[hs])
-                        mul(w_w[hs], om[hs], om[hs])
-                        mul(w_d[hs], d0_buf[hs], t_tmp[hs])
-                        add(om[hs], t_tmp[hs], om[hs])
-                    if coul_on:  # in place on the friction slice
-                        resolve_stops(c_th0, c_om0, c_th, c_om, c_dir, c_stuck,
-                                      d_mid[c_lo:c_hi], c_f, c_alpha, c_inv_beta, h)
+                add(u_app, tpb, drive)  # D = u + d - L, held over the sample
+                if coul_on:
+                    copyto(c_th0, c_th)
+                    copyto(c_om0, c_om)
+                # the sample's map, theta first (it needs theta'_k), then theta'; the
+                # friction plants' columns are overwritten below
+                mul(s_c, om, t_buf)
+                mul(s_e, drive, t_tmp)
+                add(t_buf, t_tmp, t_buf)
+                add(th, t_buf, th)
+                mul(s_a, om, om)
+                mul(s_b, drive, t_tmp)
+                add(om, t_tmp, om)
+                if nf:
+                    add(th[:nf], g_t[jb], th[:nf])
+                    add(om[:nf], g_w[jb], om[:nf])
+                if coul_on:
+                    if n1:  # u + d at the nodes of every step
+                        mul(sk[jb], node_cos, node_tmp)
+                        add(c_drive[:n1], node_tmp, node_drive[:, :n1])
+                        mul(ck[jb], node_sin, node_tmp)
+                        add(node_drive[:, :n1], node_tmp, node_drive[:, :n1])
+                        copyto(node_drive[:, n1:], c_drive[n1:])
+                    th_a, om_a = c_th0, c_om0
+                    for j in range(subs):
+                        th_b, om_b = (c_th, c_om) if j == subs - 1 else c_state[j % 2]
+                        if n1:
+                            d_start, d_mid, d_end = node_drive[3 * j:3 * j + 3]
+                        else:
+                            d_start = d_mid = d_end = c_drive
+                        c_dir, c_stuck = coulomb_direction(om_a, d_start, c_f)
+                        mul(c_neg_f, c_dir, vp)
+                        add(d_start, vp, dd[0])
+                        # RK4 of plant.acceleration as its linear map (rk4_coefficients)
+                        mul(k_t, om_a, c_buf)
+                        mul(k_td, dd[0], c_tmp)
+                        add(c_buf, c_tmp, c_buf)
+                        add(th_a, c_buf, th_b)
+                        mul(k_w, om_a, om_b)
+                        mul(k_wd, dd[0], c_tmp)
+                        add(om_b, c_tmp, om_b)
+                        if n1:  # the sinusoid ones: their three node drives
+                            add(d_mid[:n1], vp[:n1], dd[1, :n1])
+                            add(d_end[:n1], vp[:n1], dd[2, :n1])
+                            s1 = slice(0, n1)
+                            mul(k_t[s1], om_a[s1], c_buf[s1])
+                            for name, row in (("T_0", 0), ("T_m", 1), ("T_e", 2)):
+                                mul(k1[name], dd[row, s1], c_tmp[s1])
+                                add(c_buf[s1], c_tmp[s1], c_buf[s1])
+                            add(th_a[s1], c_buf[s1], th_b[s1])
+                            mul(k_w[s1], om_a[s1], om_b[s1])
+                            for name, row in (("W_0", 0), ("W_m", 1), ("W_e", 2)):
+                                mul(k1[name], dd[row, s1], c_tmp[s1])
+                                add(om_b[s1], c_tmp[s1], om_b[s1])
+                        resolve_stops(th_a, om_a, th_b, om_b, c_dir, c_stuck, d_mid, c_f,
+                                      c_alpha, c_inv_beta, h)
+                        th_a, om_a = th_b, om_b
                 copyto(th_blk[jb + 1], th)
                 if keep_hist:
                     copyto(om_blk[jb + 1], om)
@@ -1034,8 +1075,3 @@ class _Chunk:
         u_app[:] = np.asarray(u_lim, dtype=float)[self.index]
         s_out[:] = np.asarray(s, dtype=float)[self.index]
 
-
-def _full_xi(chunk: _Chunk, xi: np.ndarray, n: int) -> np.ndarray:
-    out = np.zeros(n)
-    out[chunk.r_pos] = xi
-    return out

@@ -119,6 +119,70 @@ def rk4_coefficients(alpha, inv_beta, h: float) -> dict:
     return out
 
 
+def sample_coefficients(alpha, inv_beta, h: float, substeps: int, omega_rad_s=None) -> dict:
+    """``substeps`` RK4 steps of :func:`rk4_coefficients` over one sample, as one linear map.
+
+    Over a controller sample of ``substeps`` steps h the drive is held (D: u + d - L,
+    the zero-order-held input with the constant, random and opposing parts of d), plus
+    for a sinusoid plant a unit sinusoid sin(omega (t_k + tau) + phi) at the RK4 nodes
+    tau = j h, j h + h/2, (j + 1) h. With sin(omega (t_k + tau) + phi) = S_k cos(omega
+    tau) + C_k sin(omega tau), S_k = sin(omega t_k + phi), C_k = cos(omega t_k + phi),
+    the substeps compose to
+
+        theta'_N = A theta'_0 + B D + P_w S_k + Q_w C_k
+        theta_N  = theta_0 + C theta'_0 + E D + P_t S_k + Q_t C_k,
+
+    the same arithmetic as the substeps one after the other in exact arithmetic (the
+    rounding differs in the last bits). Found by running the substeps of
+    :func:`rk4_coefficients` on one input at a time set to 1, so the right-hand side
+    stays written once (:func:`acceleration`). Without dry friction only: its
+    direction and its stops are decided every step (:func:`coulomb_direction`,
+    :func:`resolve_stops`).
+
+    Parameters
+    ----------
+    alpha : ndarray, shape (n,), input units * s/rad
+    inv_beta : ndarray, shape (n,), rad/(input units * s^2)
+    h : float
+        RK4 step, s.
+    substeps : int
+        Steps per sample.
+    omega_rad_s : ndarray, shape (n,), optional
+        Angular frequency of the sinusoid, rad/s; None: no P, Q.
+
+    Returns
+    -------
+    dict
+        ``A`` (1), ``B`` (s/beta), ``C`` (s), ``E`` (s^2/beta) and, with
+        ``omega_rad_s``, ``P_w``, ``Q_w`` (s/beta) and ``P_t``, ``Q_t`` (s^2/beta) per
+        unit amplitude; arrays of shape (n,).
+    """
+    k = rk4_coefficients(alpha, inv_beta, h)
+    zero = np.zeros_like(k["W_w"])
+    one = zero + 1.0
+
+    def run(omega0, node_drive):
+        omega, theta = omega0, zero
+        for j in range(substeps):
+            d0, dm, de = node_drive(j)
+            theta = theta + k["T_w"] * omega + k["T_0"] * d0 + k["T_m"] * dm + k["T_e"] * de
+            omega = k["W_w"] * omega + k["W_0"] * d0 + k["W_m"] * dm + k["W_e"] * de
+        return omega, theta
+
+    out = {}
+    out["A"], out["C"] = run(one, lambda j: (zero, zero, zero))
+    out["B"], out["E"] = run(zero, lambda j: (one, one, one))
+    if omega_rad_s is not None:
+        w = np.asarray(omega_rad_s, dtype=float)
+
+        def nodes(trig):
+            return lambda j: tuple(trig(w * tau) for tau in (j * h, (j + 0.5) * h, (j + 1) * h))
+
+        out["P_w"], out["P_t"] = run(zero, nodes(np.cos))
+        out["Q_w"], out["Q_t"] = run(zero, nodes(np.sin))
+    return out
+
+
 def coulomb_direction(theta_dot, drive, coulomb):
     """The direction s of the dry friction -F s over the next step, shape (n,).
 
