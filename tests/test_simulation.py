@@ -169,6 +169,40 @@ def test_coulomb_friction_opposes_motion_and_sticks_at_rest():
     assert theta[0] == pytest.approx(1.25e-4, rel=1e-12) and omega[0] == 0.0
 
 
+def test_one_sample_map_is_the_rk4_substeps_one_after_the_other():
+    # plant.sample_coefficients against classical RK4 written out on acceleration, 3
+    # substeps, a held drive D plus A sin(w t + phi) at the nodes (t_k = 0.37 s). Both
+    # are the same arithmetic in exact arithmetic: they differ by rounding, some 1e-16
+    # of each term; 1e-12 relative would catch a wrong node time (w h / 2 ~ 1e-2) or a
+    # coefficient off by one substep (~ h lambda ~ 1e-2) by ten orders of magnitude.
+    from ballscrew_opt.simulation.plant import acceleration, sample_coefficients
+
+    beta, alpha = np.array([7e-4, 2.3e-3, 1e-3]), np.array([0.02, 0.006, 0.0])
+    w, phi, amp = np.array([31.4, 125.0, 3.0]), np.array([0.3, -1.2, 2.0]), 0.03
+    h, subs, t_k, drive = 1e-3 / 3, 3, 0.37, np.array([0.5, -1.0, 0.01])
+    om0, th0 = np.array([3.0, -20.0, 0.0]), np.array([1.0, 0.5, -2.0])
+    m = sample_coefficients(alpha, 1.0 / beta, h, subs, w)
+    s_k, c_k = np.sin(w * t_k + phi), np.cos(w * t_k + phi)
+    om = m["A"] * om0 + m["B"] * drive + amp * (m["P_w"] * s_k + m["Q_w"] * c_k)
+    th = th0 + m["C"] * om0 + m["E"] * drive + amp * (m["P_t"] * s_k + m["Q_t"] * c_k)
+
+    def d(t):
+        return drive + amp * np.sin(w * t + phi)
+
+    ref_om, ref_th = om0.copy(), th0.copy()
+    for j in range(subs):
+        t0 = t_k + j * h
+        a1 = acceleration(d(t0), ref_om, alpha, 1.0 / beta)
+        a2 = acceleration(d(t0 + h / 2), ref_om + h / 2 * a1, alpha, 1.0 / beta)
+        a3 = acceleration(d(t0 + h / 2), ref_om + h / 2 * a2, alpha, 1.0 / beta)
+        a4 = acceleration(d(t0 + h), ref_om + h * a3, alpha, 1.0 / beta)
+        ref_th = ref_th + h / 6 * (ref_om + 2 * (ref_om + h / 2 * a1)
+                                   + 2 * (ref_om + h / 2 * a2) + ref_om + h * a3)
+        ref_om = ref_om + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    np.testing.assert_allclose(om, ref_om, rtol=1e-12)
+    np.testing.assert_allclose(th - th0, ref_th - th0, rtol=1e-12)
+
+
 def test_options_reject_bad_values():
     with pytest.raises(SpecError, match="`horizon_s`"):
         SimulationOptions(0.0)

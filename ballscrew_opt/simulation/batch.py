@@ -12,11 +12,17 @@ For samples k = 0, 1, ..., N-1 at t_k = k Ts (Ts = ``controller.sample_time_s``)
    = u_k + d(t) over [t_k, t_k + Ts] by classical RK4 with ``substeps`` equal
    steps (:func:`~ballscrew_opt.simulation.plant.acceleration`, the one
    right-hand side; L is each plant's constant load, held with d's constant part).
+   Without dry friction the right-hand side is linear in (theta', drive), so the
+   substeps of a sample compose into one linear map
+   (:func:`~ballscrew_opt.simulation.plant.sample_coefficients`, derived from
+   :func:`~ballscrew_opt.simulation.plant.rk4_coefficients`: the same RK4 in exact
+   arithmetic, 7 array operations per sample, plus 2 for a sinusoid).
    The dry friction F has stiction: before each step its direction is fixed
    (:func:`~ballscrew_opt.simulation.plant.coulomb_direction`: the motion's sign,
    or at rest the drive's when it exceeds F, else stuck), after it the plants
    that stopped inside the step are resolved exactly
-   (:func:`~ballscrew_opt.simulation.plant.resolve_stops`).
+   (:func:`~ballscrew_opt.simulation.plant.resolve_stops`); these plants take
+   every substep on their own.
 
 The controller is anything that meets the contract of
 :mod:`ballscrew_opt.control.sliding`. A stock
@@ -26,17 +32,20 @@ constant load) is evaluated through its :meth:`bind` (the one law, parameters
 gathered once per chunk; Python floats for one to four plants); any other
 controller through its ``law`` and ``limit`` on all plants at once, in order.
 
-How it is made fast (issue 13)
-------------------------------
+How it is made fast (issues 13 and 18)
+--------------------------------------
 What is *not* computed:
 
-* sin is evaluated only for the plants with a sinusoid, the stick/slip switch
-  only for those with dry friction, random numbers are drawn only over the range of plants
-  that need them (the stream stays the one of the original, position by
-  position, through ``PCG64.advance``);
+* the substeps one by one for a plant without dry friction (one map per sample,
+  above); the sinusoid's terms of that map come from S_k = sin(w t_k + phi) and
+  C_k = cos(w t_k + phi), which are found by angle addition from the first sample
+  of each block and a table of cos/sin(w j Ts) made once: 2 sin per plant and
+  block, where the RK4 nodes took 5 per sample;
+* the stick/slip switch is evaluated only for the plants with dry friction, random
+  numbers are drawn only over the range of plants that need them (the stream stays
+  the one of the original, position by position, through ``PCG64.advance``);
 * inside a chunk the plants are ordered sinusoid first and Coulomb next, so
-  these subsets are contiguous slices; theta and theta' are one (2, n) array so
-  that the RK4 update is one call for both;
+  these subsets are contiguous slices;
 * metrics are reduced block by block from a few hundred samples
   (:class:`~ballscrew_opt.simulation.metrics.MetricsAccumulator`), and
   histories are kept only for the plants asked for (``history``), so memory is
@@ -49,7 +58,9 @@ A sliding-mode loop with sgn switching carries a rounding difference of one
 unit in the last place into metric differences of 1e-12 ... 1e-9 (and, with a
 boundary layer on light plants, into different chattering altogether), so the
 paths are tested against each other and against pinned numbers with tolerances
-set by the physics (tests/test_simulation_pinned.py), not bit for bit.
+set by the physics (tests/test_simulation_pinned.py), not bit for bit. Each
+plant's arithmetic depends only on its own kind, never on the chunk it is in, so
+chunks of any size give the same numbers bit for bit.
 
 Entry points: :func:`simulate` (metrics of every plant, histories of some) and
 :func:`simulate_batch` (histories of every plant, as before).
@@ -628,11 +639,15 @@ class _Simulation:
 
     # -- one to four plants in Python floats --
     def _run_scalar(self) -> None:
-        """The batch path's arithmetic, operation for operation, on Python floats.
+        """The batch path's law and disturbances, operation for operation, on Python floats.
 
         For plants without dry friction (the stick/slip switch runs on the batch
-        path). numpy's sin is called on scalars: it returns what the array loops
-        return (math.sin may differ in the last place).
+        path). The RK4 substeps run one after the other on
+        :func:`~ballscrew_opt.simulation.plant.acceleration`, where the batch path
+        composes them into one map per sample (the same RK4 in exact arithmetic;
+        the two are compared to 1e-9 in tests/test_simulation_batch.py). numpy's
+        sin is called on scalars: it returns what the array loops return (math.sin
+        may differ in the last place).
         """
         plants, opts, c = self.plants, self.options, self.controller
         n, big_n = plants.size, self.n_samples
