@@ -100,7 +100,7 @@ def test_chunks_of_any_size_give_the_same_histories_and_metrics(problem, law, to
 
 
 def test_block_metrics_equal_whole_history_metrics(problem, law, tol):
-    # 700 samples: several metric blocks of 128 samples, a partial last one
+    # 700 samples: several metric blocks (batch.BLOCK_SAMPLES, 64), a partial last one
     plants = vertex_plants(problem)
     run = simulate(law, plants, SimulationOptions(0.63), tol, history="all")
     _assert_same_metrics(run.metrics, compute_metrics(run.history, tol))

@@ -97,8 +97,9 @@ from ballscrew_opt.simulation.plant import (
 #: before the sample's substeps became one map: fewer operations per call).
 CHUNK_PLANTS = 16384
 #: Samples per metrics block; the block buffers hold 3-5 arrays of this many
-#: samples x the chunk (about 16 MB at 4096 plants).
-BLOCK_SAMPLES = 128
+#: samples x the chunk (about 32 MB at 16384 plants; 64 was as fast as 128, 10,000
+#: plants peaked at 77 against 110 MiB).
+BLOCK_SAMPLES = 64
 #: Chunks simulated at once in threads (numpy's loops run without the GIL). 1: on the
 #: shared 2-core benchmark machine two threads were no faster (10,000 plants: 1.56 s
 #: against 1.48 s, load 3); benchmarks/bench_simulation.py times both, so that a quiet
