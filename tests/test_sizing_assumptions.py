@@ -55,6 +55,9 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         # issue 18: the guide friction force (none: mu m g, as before)
                         # and a motor or screw chosen beforehand (none: every one)
                         "load.guide_friction_force_n", "drive.motor_model",
+                        # issue 18 item 9: the smallest guide friction (none: the
+                        # largest, a known force)
+                        "load.guide_friction_force_min_n",
                         "drive.screw_model",
                         # issue 20: the rated-speed rule (peak, the vendors') and
                         # the hold rule (conservative: no friction credited)

@@ -29,13 +29,14 @@ RPM = 2 * math.pi / 60
 
 
 def _problem(r, beta_min, beta_max, alpha_min, alpha_max, dist, u, eta, points, vmax=None,
-             load=(0.0, 0.0)):
+             load=(0.0, 0.0), coulomb=(0.0, 0.0)):
     doc = {
         "move": {"distance_rad": float(r)},
         "plant": {"beta_min": float(beta_min), "beta_max": float(beta_max),
                   "alpha_min": float(alpha_min), "alpha_max": float(alpha_max),
                   "disturbance_max": float(dist), "constant_load_min": float(load[0]),
-                  "constant_load_max": float(load[1])},
+                  "constant_load_max": float(load[1]), "coulomb_min": float(coulomb[0]),
+                  "coulomb_max": float(coulomb[1])},
         "input": {"u_min": -float(u), "u_max": float(u), "feedback_margin": float(eta),
                   "torque_speed": [[float(a), float(b)] for a, b in points]},
     }
@@ -151,7 +152,8 @@ def test_plan_scale_is_the_smallest_curve_fraction_that_meets_the_time(lift):
                                         ax["alpha_max"][0], ax["disturbance_max"][0],
                                         scale * peak, eta_frac * peak, points, v_lim,
                                         (ax["constant_load_min"][0],
-                                         ax["constant_load_max"][0]))).t_f_s
+                                         ax["constant_load_max"][0]),
+                                        (ax["coulomb_min"][0], ax["coulomb_max"][0]))).t_f_s
 
         def t_worst(scale, t_at=t_at, r=ax["distance_rad"][0]):
             # The vertical lift's up move and its down move (the load mirrored, as
@@ -198,7 +200,8 @@ def test_signed_plan_rms_against_sampled_trajectory():
                        ax["alpha_min"][0], ax["alpha_max"][0], ax["disturbance_max"][0],
                        s * peak, spec.margins.feedback_fraction * peak,
                        zip(speeds[0], s * torques[0], strict=True),
-                       float(result.columns["velocity_limit_rad_s"][i]))
+                       float(result.columns["velocity_limit_rad_s"][i]),
+                       coulomb=(ax["coulomb_min"][0], ax["coulomb_max"][0]))
     plan = solve_exact(problem)
     t = np.linspace(0.0, plan.t_f_s, 400001)
     sample = plan.trajectory.sample(t)

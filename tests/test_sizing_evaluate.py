@@ -179,7 +179,8 @@ def test_worst_case_time_matches_scalar_exact_plan_on_rig_spec():
     v_lim = speed_limits(spec, cands)["velocity_limit_rad_s"]
     for i in np.random.default_rng(7).choice(len(cands), 12, replace=False):
         box = PlantBox(ax["beta_min"][i], ax["beta_max"][i], ax["alpha_min"][i],
-                       ax["alpha_max"][i], ax["disturbance_max"][i])
+                       ax["alpha_max"][i], ax["disturbance_max"][i],
+                       coulomb_min=ax["coulomb_min"][i], coulomb_max=ax["coulomb_max"][i])
         u = cands["peak_torque_nm"][i] * (1 - spec.margins.feedback_fraction)
         plan = exact_plan(Envelope(box, -u, u), ax["distance_rad"][i], v_lim[i])
         assert result.columns["worst_case_time_s"][i] == pytest.approx(plan.t_f_s, rel=1e-9)
@@ -197,7 +198,8 @@ def test_rms_torque_matches_sampled_trajectory_envelope():
     cands = result.candidates
     ax = axis_arrays(spec, cands.take(slice(i, i + 1)))
     box = PlantBox(*(float(ax[k][0]) for k in (
-        "beta_min", "beta_max", "alpha_min", "alpha_max", "disturbance_max")))
+        "beta_min", "beta_max", "alpha_min", "alpha_max", "disturbance_max", "coulomb_min",
+        "coulomb_max")))
     eta = spec.margins.feedback_fraction * cands["peak_torque_nm"][i]
     u = result.columns["required_torque_time_optimal_nm"][i] - eta
     v_lim = result.columns["velocity_limit_rpm"][i] * 2 * math.pi / 60
@@ -296,10 +298,12 @@ def test_inertia_ratio_is_the_vendor_load_to_motor_ratio_by_hand():
 
 
 # --- the guides' friction force (issue 18 item 9.10) --------------------------------------
-def test_guide_friction_force_enters_d_by_hand():
-    # 30 N of guide friction on a vertical 10 kg axis, efficiency 0.9, no other load:
-    # D = F l / (2 pi eta) = 30 x 0.01 / (2 pi 0.9) = 0.0530516 N m (lead 10 mm),
-    # half of it on the 5 mm lead; mu m g would have given 0 here (mu = 0)
+def test_guide_friction_force_is_the_boxs_dry_friction_by_hand():
+    # 30 N of guide friction on a vertical 10 kg axis, efficiency 0.9, no other load, a
+    # certain gain: dry friction f_c sgn(v), not D. Largest f_c = F l / (2 pi eta) =
+    # 30 x 0.01 / (2 pi 0.9) = 0.0530516 N m (lead 10 mm); smallest (the friction a brake
+    # may count on) eta F l / (2 pi) = 0.9 x 30 x 0.01 / (2 pi) = 0.0429718 N m; half of
+    # each on the 5 mm lead; D = 0 (mu m g would have given 0 friction here, mu = 0)
     data = {**TOY_SPEC, "load": {**TOY_SPEC["load"], "orientation": "vertical",
                                  "guide_friction_force_n": 30.0},
             "drive": {**TOY_SPEC["drive"], "efficiency": 0.9}}
@@ -307,31 +311,67 @@ def test_guide_friction_force_enters_d_by_hand():
     cands = candidate_grid(catalogue_from_text(MOTORS_CSV, "motors.csv"),
                            catalogue_from_text(SCREWS_CSV, "screws.csv"))
     ax = axis_arrays(spec, cands)
-    expected = 30.0 * cands["lead_m"] / (2 * math.pi * 0.9)
-    np.testing.assert_allclose(ax["disturbance_max"], expected, rtol=1e-12)
-    assert ax["disturbance_max"][cands["lead_m"] == 0.01][0] == pytest.approx(0.0530516, rel=1e-6)
+    np.testing.assert_array_equal(ax["disturbance_max"], 0.0)
+    np.testing.assert_allclose(ax["coulomb_max"], 30.0 * cands["lead_m"] / (2 * math.pi * 0.9),
+                               rtol=1e-12)
+    np.testing.assert_allclose(ax["coulomb_min"], 0.9 * 30.0 * cands["lead_m"] / (2 * math.pi),
+                               rtol=1e-12)
+    ten = cands["lead_m"] == 0.01
+    assert ax["coulomb_max"][ten][0] == pytest.approx(0.0530516, rel=1e-6)
+    assert ax["coulomb_min"][ten][0] == pytest.approx(0.0429718, rel=1e-6)
+    np.testing.assert_array_equal(ax["box"].coulomb_max, ax["coulomb_max"])
+    np.testing.assert_array_equal(ax["box"].coulomb_min, ax["coulomb_min"])
     np.testing.assert_allclose(ax["axial_force_const_n"], 30.0, rtol=1e-15)
     # a constant force: the same for any carried mass (mu m g would scale with it)
     light = axis_arrays(spec, cands, 2.0, 3.0)
-    np.testing.assert_array_equal(light["disturbance_max"], ax["disturbance_max"])
+    np.testing.assert_array_equal(light["coulomb_max"], ax["coulomb_max"])
     # the servo hold holds gravity and the external force, not the guide friction
     gravity = 10 * 9.80665 * cands["lead_m"] / (2 * math.pi * 0.9)
     np.testing.assert_allclose(ax["hold_torque"], gravity, rtol=1e-12)
+    # 10-30 N with a torque gain of +-3 %: the smallest over g_max, the largest over g_min
+    ranged = sizing_spec_from_dict({**data, "load": {**data["load"],
+                                                     "guide_friction_force_min_n": 10.0},
+                                    "drive": {**data["drive"], "torque_gain_tolerance": 0.03}})
+    ax = axis_arrays(ranged, cands)
+    np.testing.assert_allclose(ax["coulomb_min"], 0.9 * 10.0 * cands["lead_m"]
+                               / (2 * math.pi * 1.03), rtol=1e-12)
+    np.testing.assert_allclose(ax["coulomb_max"], 30.0 * cands["lead_m"]
+                               / (2 * math.pi * 0.9 * 0.97), rtol=1e-12)
+
+
+def test_friction_coefficient_gives_a_friction_interval_over_the_mass_range():
+    # mu m g over [m_min, m_max] = [mu m_min g, mu m_max g]: TOY_SPEC's masses with mu = 0.02
+    data = {**TOY_SPEC, "load": {**TOY_SPEC["load"], "friction_coefficient": 0.02}}
+    spec = sizing_spec_from_dict(data)
+    lo, hi = spec.load.mass_min_kg, spec.load.mass_max_kg
+    f_lo, f_hi = spec.load.guide_friction_range_n(lo, hi)
+    assert (f_lo, f_hi) == (pytest.approx(0.02 * lo * 9.80665, rel=1e-15),
+                            pytest.approx(0.02 * hi * 9.80665, rel=1e-15))
+    cands = candidate_grid(catalogue_from_text(MOTORS_CSV, "motors.csv"),
+                           catalogue_from_text(SCREWS_CSV, "screws.csv"))
+    ax = axis_arrays(spec, cands)
+    eta = spec.drive.efficiency
+    np.testing.assert_allclose(ax["coulomb_min"], eta * f_lo * cands["lead_m"] / (2 * math.pi),
+                               rtol=1e-12)
+    np.testing.assert_allclose(ax["coulomb_max"], f_hi * cands["lead_m"] / (2 * math.pi * eta),
+                               rtol=1e-12)
 
 
 def test_guide_friction_force_equal_to_mu_m_g_sizes_the_same():
-    # problems/sizing_vertical_lift.toml: mu = 0.01 of 8 kg = 0.784532 N. The same force
-    # given as guide_friction_force_n gives the same columns, bit for bit up to rounding
-    # (the curve, the plan's signed RMS with t_ext0, the duty cycle's f_resist).
+    # problems/sizing_vertical_lift.toml: mu = 0.01 of 5-8 kg = 0.490333-0.784532 N. The
+    # same interval given as guide_friction_force_min_n / guide_friction_force_n gives the
+    # same columns, bit for bit up to rounding (the box's dry friction, the curve, the
+    # plan's signed RMS with t_ext0, the duty cycle's f_resist).
     from ballscrew_opt.sizing.spec import read_toml
 
     doc = read_toml("problems/sizing_vertical_lift.toml")
     spec_mu = sizing_spec_from_dict(doc)
     force = dict(doc, load={k: v for k, v in doc["load"].items() if k != "friction_coefficient"})
     force["load"]["guide_friction_force_n"] = 0.01 * 8.0 * 9.80665
+    force["load"]["guide_friction_force_min_n"] = 0.01 * 5.0 * 9.80665
     spec_f = sizing_spec_from_dict(force)
-    assert spec_f.load.guide_friction_n(8.0) == pytest.approx(spec_mu.load.guide_friction_n(8.0),
-                                                              rel=1e-15)
+    assert spec_f.load.guide_friction_range_n(5.0, 8.0) == pytest.approx(
+        spec_mu.load.guide_friction_range_n(5.0, 8.0), rel=1e-15)
     motors, screws = load_catalogues()
     a, b = size_axis(spec_mu, motors, screws), size_axis(spec_f, motors, screws)
     for key, column in a.columns.items():
@@ -352,3 +392,16 @@ def test_guide_friction_force_and_coefficient_are_exclusive():
     data["load"]["friction_coefficient"] = 0.0
     with pytest.raises(SpecError, match="guide_friction_force_n"):
         sizing_spec_from_dict(data)
+    # the smallest friction force: only beside the largest, within [0, largest]
+    load = {k: v for k, v in TOY_SPEC["load"].items()}
+    for extra, message in (
+        ({"guide_friction_force_min_n": 5.0},
+         r"^`load.guide_friction_force_min_n` \(5.0\) needs `load.guide_friction_force_n`"),
+        ({"guide_friction_force_n": 15.0, "guide_friction_force_min_n": 20.0},
+         r"^`load.guide_friction_force_min_n` \(20.0\) must be <= "
+         r"`load.guide_friction_force_n` \(15.0\)$"),
+        ({"guide_friction_force_n": 15.0, "guide_friction_force_min_n": -1.0},
+         r"^`load.guide_friction_force_min_n` \(-1.0\) must be >= 0$"),
+    ):
+        with pytest.raises(SpecError, match=message):
+            sizing_spec_from_dict({**TOY_SPEC, "load": {**load, **extra}})

@@ -83,14 +83,23 @@ def test_rig_problem_against_hand_calculation(results):
     j_min = rotating * 0.8 + 0.45 * reflect
     j_max = rotating * 1.2 + 0.55 * reflect
     b_min, b_max = 4.0e-4 + 1.0e-4, 6.0e-4 + 1.6e-4
-    # Guide Coulomb friction mu m g through the screw (efficiency 0.9), gain 0.8.
-    d_max = 0.01 * 0.55 * 9.80665 * lead / (2 * math.pi * 0.9) / 0.8
+    # Guide Coulomb friction mu m g (mu = 0.01) is the plant's dry friction, not D:
+    # the largest, mu m_max g l / (2 pi eta g_min) = 0.01 x 0.55 x 9.80665 x 0.02 /
+    # (2 pi 0.9 x 0.8) = 2.3845e-4 N m; the smallest, eta mu m_min g l / (2 pi g_max)
+    # = 0.9 x 0.01 x 0.45 x 9.80665 x 0.02 / (2 pi 1.2) = 1.0535e-4 N m; D holds the
+    # rest (no external force, preload or disturbance torque on the rig): 0.
+    f_c_max = 0.01 * 0.55 * 9.80665 * lead / (2 * math.pi * 0.9) / 0.8
+    f_c_min = 0.9 * 0.01 * 0.45 * 9.80665 * lead / (2 * math.pi) / 1.2
+    assert (f_c_max, f_c_min) == (pytest.approx(2.3845e-4, rel=1e-4),
+                                  pytest.approx(1.0535e-4, rel=1e-4))
     plant = doc["plant"]
     assert plant["beta_min"] == pytest.approx(j_min / 1.2, rel=1e-12)
     assert plant["beta_max"] == pytest.approx(j_max / 0.8, rel=1e-12)
     assert plant["alpha_min"] == pytest.approx(b_min / 1.2, rel=1e-12)
     assert plant["alpha_max"] == pytest.approx(b_max / 0.8, rel=1e-12)
-    assert plant["disturbance_max"] == pytest.approx(d_max, rel=1e-12)
+    assert plant["disturbance_max"] == 0.0
+    assert plant["coulomb_max"] == pytest.approx(f_c_max, rel=1e-12)
+    assert plant["coulomb_min"] == pytest.approx(f_c_min, rel=1e-12)
     # The curve: HG-KR053's row has none confirmed, so the default (issue 10): the peak
     # 0.56 N m to the rated 3000 rpm, falling linearly to the rated 0.16 N m at 6000 rpm.
     w = 2 * math.pi / 60

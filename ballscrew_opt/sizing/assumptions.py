@@ -30,6 +30,7 @@ UNITS: dict[str, str] = {
     "load.external_force_n": "N",
     "load.friction_coefficient": "",
     "load.guide_friction_force_n": "N",
+    "load.guide_friction_force_min_n": "N",
     "load.guide_damping_min_ns_m": "N s/m",
     "load.guide_damping_max_ns_m": "N s/m",
     "drive.end_fixity": "",

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ballscrew_opt.axis import gravity_load
+from ballscrew_opt.axis import gravity_load, guide_friction_load
 from ballscrew_opt.envelope import tau_high
 from ballscrew_opt.planning.exact import move_times, required_symmetric_limit
 from ballscrew_opt.sizing import physics
@@ -147,7 +147,10 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
     -------
     dict of ndarray, shape (n,)
         ``beta_min, beta_max, alpha_min, alpha_max, disturbance_max`` (N m per unit
-        command), ``constant_load_min, constant_load_max`` (gravity, N m of command:
+        command; D holds the external force, preload drag and the drive's disturbance
+        torque), ``coulomb_min, coulomb_max`` (the guides' dry friction, N m of command:
+        :func:`ballscrew_opt.axis.guide_friction_load`), ``constant_load_min,
+        constant_load_max`` (gravity, N m of command:
         :func:`ballscrew_opt.axis.gravity_load`), ``box`` (all of them as a
         :class:`~ballscrew_opt.spec.PlantArrays`, forward-written),
         ``inertia_min_kgm2, inertia_max_kgm2, damping_min_nms_rad,
@@ -165,12 +168,17 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
     # move and lowers on its back move, each planned with its own edges.
     load_min, load_max = gravity_load(m_lo, m_hi, lead, load.incline_deg, drive.efficiency,
                                       gain_min, gain_max)
-    # The unknown-sign part: guide friction (load.guide_friction_force_n, else mu m g),
-    # the external force, preload drag and the drive's disturbance torque (all bounded
-    # in magnitude, either sign).
-    const_force = load.external_force_n + load.guide_friction_n(m_hi)
+    # The guides' friction opposes the motion: dry friction f_c sgn(v) of the box, f_c
+    # in [f_min, f_max] (load.guide_friction_range_n), through the screw as an [axis]
+    # file's (ballscrew_opt.axis.guide_friction_load: the largest F l / (2 pi eta g_min),
+    # the smallest eta F l / (2 pi g_max), the screw efficiency both ways as gravity).
+    f_lo, f_hi = load.guide_friction_range_n(m_lo, m_hi)
+    coulomb_min = guide_friction_load(f_lo, lead, drive.efficiency, gain_min, gain_max)[0]
+    coulomb_max = guide_friction_load(f_hi, lead, drive.efficiency, gain_min, gain_max)[1]
+    # The unknown-sign part: the external force, preload drag and the drive's
+    # disturbance torque (all bounded in magnitude, either sign).
     load_torque = (
-        physics.force_to_torque_nm(const_force, lead, drive.efficiency)
+        physics.force_to_torque_nm(load.external_force_n, lead, drive.efficiency)
         + physics.preload_torque_nm(drive.preload_n, lead, c["nominal_diameter_m"])
         + drive.disturbance_torque_nm
     )
@@ -190,15 +198,18 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
         gain_min=gain_min, gain_max=gain_max,
         disturbance_torque_nm=load_torque,
     )
-    load_min, load_max = (np.broadcast_to(x, np.shape(lead)) for x in (load_min, load_max))
+    load_min, load_max, coulomb_min, coulomb_max = (
+        np.broadcast_to(x, np.shape(lead)) for x in (load_min, load_max, coulomb_min, coulomb_max))
     return {
         "box": PlantArrays(box["beta_min"], box["beta_max"], box["alpha_min"], box["alpha_max"],
-                           box["disturbance_max"], 0.0, 0.0, load_min, load_max),
+                           box["disturbance_max"], coulomb_min, coulomb_max, load_min, load_max),
         "beta_min": box["beta_min"],
         "beta_max": box["beta_max"],
         "alpha_min": box["alpha_min"],
         "alpha_max": box["alpha_max"],
         "disturbance_max": box["disturbance_max"],
+        "coulomb_min": coulomb_min,
+        "coulomb_max": coulomb_max,
         "constant_load_min": load_min,
         "constant_load_max": load_max,
         # Holding at rest (command, N m): the external force and the load's largest
@@ -211,7 +222,7 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
         "screw_inertia_kgm2": box["screw_inertia_kgm2"],
         "load_inertia_kgm2": (box["screw_inertia_kgm2"] + drive.coupling_inertia_kgm2
                               + physics.reflected_mass_inertia_kgm2(m_hi, lead)),
-        "axial_force_const_n": np.full_like(lead, const_force),
+        "axial_force_const_n": np.full_like(lead, load.external_force_n + f_hi),
         "distance_rad": spec.move.stroke_m * 2.0 * math.pi / lead,
     }
 
@@ -648,6 +659,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "alpha_min": ax["alpha_min"],
         "alpha_max": ax["alpha_max"],
         "disturbance_max_nm": ax["disturbance_max"],
+        "coulomb_min_nm": ax["coulomb_min"],
+        "coulomb_max_nm": ax["coulomb_max"],
         "constant_load_min_nm": ax["constant_load_min"],
         "constant_load_max_nm": ax["constant_load_max"],
         "inertia_min_kgm2": ax["inertia_min_kgm2"],

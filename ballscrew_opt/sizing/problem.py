@@ -9,7 +9,9 @@ sizing table shows:
 
 * ``[plant]`` -- the box of :func:`ballscrew_opt.sizing.evaluate.axis_arrays`
   (motor + screw + load physics, :func:`ballscrew_opt.axis.axis_box`), per unit
-  of the torque command: beta in kg m^2 (= N m s^2/rad), alpha in N m s/rad, D in N m,
+  of the torque command: beta in kg m^2 (= N m s^2/rad), alpha in N m s/rad, D in N m
+  (external force, preload drag, the drive's disturbance torque), the guides' dry
+  friction as ``coulomb_min``/``_max`` in N m (:func:`ballscrew_opt.axis.guide_friction_load`)
   and on a vertical axis gravity as ``constant_load_min``/``_max`` in N m
   (:func:`ballscrew_opt.axis.gravity_load`, the load sizing planned with);
 * ``[input]`` -- the torque command in N m, ``u_max = -u_min`` = the motor's peak
@@ -134,6 +136,7 @@ def problem_document(result: SizingResult, rank: int = 1, name: str = "rank") ->
             "alpha_min": _number(result, "alpha_min", i),
             "alpha_max": _number(result, "alpha_max", i),
             "disturbance_max": _number(result, "disturbance_max_nm", i),
+            **_coulomb_keys(result, i),
             **_load_keys(result, i),
         },
         "input": _input_section(result, i, peak),
@@ -142,6 +145,16 @@ def problem_document(result: SizingResult, rank: int = 1, name: str = "rank") ->
         "limits": {"velocity_max_rad_s": _number(result, "velocity_limit_rad_s", i)},
         "rig": rig,
     }
+
+
+def _coulomb_keys(result: SizingResult, i: int) -> dict[str, float]:
+    """[plant] coulomb_min/_max: the guides' dry friction as sizing planned it (none
+    without guide friction)."""
+    low = _number(result, "coulomb_min_nm", i)
+    high = _number(result, "coulomb_max_nm", i)
+    if high == 0.0:
+        return {}
+    return {"coulomb_min": low, "coulomb_max": high}
 
 
 def _load_keys(result: SizingResult, i: int) -> dict[str, float]:
@@ -226,7 +239,10 @@ def problem_text(result: SizingResult, rank: int = 1, name: str = "rank") -> str
         "plant.beta_max": "kg m^2: J_max / g_min",
         "plant.alpha_min": "N m s/rad: B_min / g_max",
         "plant.alpha_max": "N m s/rad: B_max / g_min",
-        "plant.disturbance_max": "N m: load forces, friction, preload drag / g_min",
+        "plant.disturbance_max": "N m: external force, preload drag, drive disturbance / g_min",
+        "plant.coulomb_min": "N m: guide friction, dry (opposes the motion), smallest: "
+                             "eta f_min l / (2 pi g_max)",
+        "plant.coulomb_max": "N m: guide friction, largest: f_max l / (2 pi eta g_min)",
         "plant.constant_load_min": "N m: gravity lowering, eta m_min g l / (2 pi g_max)",
         "plant.constant_load_max": "N m: gravity lifting, m_max g l / (2 pi eta g_min)",
         "input.u_min": "N m: minus the motor's peak torque",

@@ -111,7 +111,8 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
                     val["peak_torque_nm"]),
                _spec_input(spec, "margins.feedback_fraction", "feedback fraction", ""),
                _derived("v_lim plan speed limit", "rpm", col["velocity_limit_rpm"],
-                        f"derived (binding: {col['binding_speed_limit']})")],
+                        f"derived (binding: {col['binding_speed_limit']})"),
+               *_box_inputs(spec, col)],
               util["move_time"] * t_req if math.isfinite(util["move_time"]) else math.inf,
               t_req, "s", "exact phase plane (planning/exact.py)"),
         _peak_torque_check(check, col, val, mm, profile, profile_note, util),
@@ -252,6 +253,32 @@ def _hold_inputs(spec, col, val, sm) -> list[dict]:
                  1.0 - drive.torque_gain_tolerance),
         _spec_input(spec, "margins.hold_rule", "hold rule", ""),
         _derived("T_s servo hold torque", "N m", col["hold_torque_nm"]),
+    ]
+
+
+def _box_inputs(spec, col) -> list[dict]:
+    """The load terms of the box the move is timed on (first move of the cycle): the
+    guides' dry friction f_c sgn(v) and the unknown-sign bound D, per unit command."""
+    load = spec.load
+    m_lo, m_hi = load.mass_min_kg, load.mass_max_kg
+    f_lo, f_hi = load.guide_friction_range_n(m_lo, m_hi)
+    if load.guide_friction_force_n is not None:
+        forces = [_spec_input(spec, "load.guide_friction_force_min_n", "f_min guide friction",
+                              "N", float(f_lo)),
+                  _spec_input(spec, "load.guide_friction_force_n", "f_max guide friction",
+                              "N", float(f_hi))]
+    else:
+        how = f"mu m g, mu = {load.friction_coefficient:g}, m = {m_lo:g} and {m_hi:g} kg"
+        forces = [_derived("f_min guide friction", "N", float(f_lo), how),
+                  _derived("f_max guide friction", "N", float(f_hi), how)]
+    return [
+        *forces,
+        _derived("f_c min = eta f_min l / (2 pi g_max), dry friction", "N m",
+                 col["coulomb_min_nm"]),
+        _derived("f_c max = f_max l / (2 pi eta g_min), dry friction", "N m",
+                 col["coulomb_max_nm"]),
+        _derived("D = (F_ext l / (2 pi eta) + preload drag + drive.disturbance_torque_nm) "
+                 "/ g_min, either sign", "N m", col["disturbance_max_nm"]),
     ]
 
 

@@ -209,10 +209,16 @@ class SizingLoad:
         Coulomb friction coefficient of the guide (force mu m g on the nut, m the
         largest mass of the move).
     guide_friction_force_n : float, N, >= 0, optional
-        The guides' Coulomb friction force itself, a constant (the guide's normal
-        force is not the weight on a vertical axis or with preloaded blocks, so mu m g
-        is then wrong). Default None: ``friction_coefficient`` m g. Give one of the
-        two (:meth:`guide_friction_n`).
+        The guides' Coulomb friction force itself, a constant, at its largest (the
+        guide's normal force is not the weight on a vertical axis or with preloaded
+        blocks, so mu m g is then wrong). Default None: ``friction_coefficient`` m g.
+        Give one of the two (:meth:`guide_friction_n`).
+    guide_friction_force_min_n : float, N, optional
+        The smallest guide friction force, 0 <= it <= ``guide_friction_force_n``
+        (only with that key). Default: ``guide_friction_force_n`` (a known force).
+        The friction is dry friction f_c sgn(v) of the plan's box, f_c in [this,
+        ``guide_friction_force_n``] (:meth:`guide_friction_range_n`); the torque, RMS,
+        hold and life checks use the largest.
     guide_damping_min_ns_m, guide_damping_max_ns_m : float, N s/m
         Viscous coefficient of the guide (translational; reflected with (l/2pi)^2).
     """
@@ -224,6 +230,7 @@ class SizingLoad:
     external_force_n: float = 0.0
     friction_coefficient: float = 0.0
     guide_friction_force_n: float | None = None
+    guide_friction_force_min_n: float | None = None
     guide_damping_min_ns_m: float = 0.0
     guide_damping_max_ns_m: float = 0.0
 
@@ -238,6 +245,15 @@ class SizingLoad:
                     f"{_key(self.SECTION, 'friction_coefficient')} "
                     f"({self.friction_coefficient!r}) are both given; give one (the force "
                     "itself, or the coefficient of mu m g)")
+        if self.guide_friction_force_min_n is not None:
+            if self.guide_friction_force_n is None:
+                raise SpecError(
+                    f"{_key(self.SECTION, 'guide_friction_force_min_n')} "
+                    f"({self.guide_friction_force_min_n!r}) needs "
+                    f"{_key(self.SECTION, 'guide_friction_force_n')} (the largest friction "
+                    "force) beside it")
+            _positive(self, "guide_friction_force_min_n", allow_zero=True)
+            _order(self, "guide_friction_force_min_n", "guide_friction_force_n")
         _order(self, "mass_min_kg", "mass_max_kg")
         if self.orientation not in ORIENTATIONS:
             raise SpecError(
@@ -256,6 +272,19 @@ class SizingLoad:
         if self.guide_friction_force_n is not None:
             return self.guide_friction_force_n + 0.0 * mass_kg
         return self.friction_coefficient * mass_kg * GRAVITY_M_S2
+
+    def guide_friction_range_n(self, mass_min_kg, mass_max_kg):
+        """The guides' friction force interval of a move, (f_min, f_max) in N (vectorised).
+
+        ``[guide_friction_force_min_n, guide_friction_force_n]`` when the force is given
+        (the smallest defaulting to the largest), else ``[mu m_min g, mu m_max g]``.
+        """
+        high = self.guide_friction_n(mass_max_kg)
+        if self.guide_friction_force_n is not None:
+            low = (self.guide_friction_force_n if self.guide_friction_force_min_n is None
+                   else self.guide_friction_force_min_n)
+            return low + 0.0 * mass_min_kg, high
+        return self.guide_friction_n(mass_min_kg), high
 
     @property
     def incline_deg(self) -> float:

@@ -280,6 +280,8 @@ def _assumed(item: dict) -> str:
         return "none (every catalogue lead)"
     if value is None and item["key"] == "load.guide_friction_force_n":
         return "none (friction_coefficient × m g)"
+    if value is None and item["key"] == "load.guide_friction_force_min_n":
+        return "none (= guide_friction_force_n, a known force)"
     text = spec_value(value)
     numeric = isinstance(value, (int, float)) and math.isfinite(value)
     return f"{text} {item['unit']}" if numeric and item["unit"] else text
