@@ -112,6 +112,8 @@ def axis_box(
     gain_min=1.0,
     gain_max=1.0,
     disturbance_torque_nm=0.0,
+    gear_ratio=1.0,
+    gear_inertia_kgm2=0.0,
 ) -> dict[str, np.ndarray]:
     """The plant box per unit input and its parts, from the axis physics (vectorised).
 
@@ -140,31 +142,43 @@ def axis_box(
         for a current input, the torque gain (around 1) for a torque command.
     disturbance_torque_nm : N m, default 0
         Bound on the disturbance torque at the shaft.
+    gear_ratio : default 1
+        A gear stage (belt, gearbox) between motor and screw, R = motor turns per
+        screw turn: everything on the screw side (screw, coupling, screw damping)
+        reflects to the motor shaft with 1 / R^2, the load and the guide with
+        (l / (2 pi R))^2. The box is then at the motor shaft.
+    gear_inertia_kgm2 : kg m^2, default 0
+        The gear stage's inertia at the motor shaft (both sides reflected there).
 
     Returns
     -------
     dict of ndarray
         ``beta_min, beta_max, alpha_min, alpha_max, disturbance_max`` (per unit
         input), ``inertia_min_kgm2, inertia_max_kgm2, damping_min_nms_rad,
-        damping_max_nms_rad`` (at the shaft) and the parts ``screw_inertia_kgm2,
-        rotating_inertia_kgm2, load_inertia_min_kgm2, load_inertia_max_kgm2,
+        damping_max_nms_rad`` (at the motor shaft) and the parts ``screw_inertia_kgm2``
+        (at the screw shaft), ``rotating_inertia_kgm2, driven_inertia_kgm2`` (gear +
+        (screw + coupling) / R^2, the rotating parts but the rotor), ``load_inertia_min_kgm2,
+        load_inertia_max_kgm2,
         guide_damping_min_nms_rad, guide_damping_max_nms_rad``.
     """
     screw = cylinder_inertia_kgm2(screw_length_m, screw_diameter_m, screw_density_kg_m3)
-    rotating = np.asarray(rotor_inertia_kgm2, dtype=float) + screw + np.asarray(
-        coupling_inertia_kgm2, dtype=float
-    )
+    ratio_sq = np.asarray(gear_ratio, dtype=float) ** 2
+    travel = np.asarray(lead_m, dtype=float) / np.asarray(gear_ratio, dtype=float)  # per motor rev
+    # (R = 1 and no gear inertia: the same floating-point sums as without a gear)
+    rotating = (np.asarray(rotor_inertia_kgm2, dtype=float) + np.asarray(
+        gear_inertia_kgm2, dtype=float) + screw / ratio_sq
+        + np.asarray(coupling_inertia_kgm2, dtype=float) / ratio_sq)
     tol = np.asarray(inertia_tolerance, dtype=float)
-    load_min = reflected_mass_inertia_kgm2(load_mass_min_kg, lead_m)
-    load_max = reflected_mass_inertia_kgm2(load_mass_max_kg, lead_m)
+    load_min = reflected_mass_inertia_kgm2(load_mass_min_kg, travel)
+    load_max = reflected_mass_inertia_kgm2(load_mass_max_kg, travel)
     j_min = rotating * (1.0 - tol) + load_min
     j_max = rotating * (1.0 + tol) + load_max
-    guide_min = reflected_damping_nms_rad(guide_damping_min_ns_m, lead_m)
-    guide_max = reflected_damping_nms_rad(guide_damping_max_ns_m, lead_m)
+    guide_min = reflected_damping_nms_rad(guide_damping_min_ns_m, travel)
+    guide_max = reflected_damping_nms_rad(guide_damping_max_ns_m, travel)
     b_min = np.asarray(motor_damping_min_nms_rad, dtype=float) + np.asarray(
-        screw_damping_min_nms_rad, dtype=float) + guide_min
+        screw_damping_min_nms_rad, dtype=float) / ratio_sq + guide_min
     b_max = np.asarray(motor_damping_max_nms_rad, dtype=float) + np.asarray(
-        screw_damping_max_nms_rad, dtype=float) + guide_max
+        screw_damping_max_nms_rad, dtype=float) / ratio_sq + guide_max
     g_min = np.asarray(gain_min, dtype=float)
     g_max = np.asarray(gain_max, dtype=float)
     return {
@@ -179,6 +193,9 @@ def axis_box(
         "damping_max_nms_rad": b_max,
         "screw_inertia_kgm2": screw,
         "rotating_inertia_kgm2": rotating,
+        # the rotating parts but the rotor, at the motor shaft: gear + (screw + coupling) / R^2
+        "driven_inertia_kgm2": (np.asarray(gear_inertia_kgm2, dtype=float) + screw / ratio_sq
+                                + np.asarray(coupling_inertia_kgm2, dtype=float) / ratio_sq),
         "load_inertia_min_kgm2": load_min,
         "load_inertia_max_kgm2": load_max,
         "guide_damping_min_nms_rad": guide_min,

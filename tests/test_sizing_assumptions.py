@@ -58,6 +58,9 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         # issue 18 item 9: the smallest guide friction (none: the
                         # largest, a known force)
                         "load.guide_friction_force_min_n",
+                        # issue 20 item 4: no gear stage (ratio 1, no inertia, lossless)
+                        "drive.gear_ratio", "drive.gear_inertia_kgm2",
+                        "drive.gear_efficiency",
                         "drive.screw_model",
                         # issue 20: the rated-speed rule (peak, the vendors') and
                         # the hold rule (conservative: no friction credited)

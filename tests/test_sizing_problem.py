@@ -192,3 +192,32 @@ def test_written_problem_of_a_vertical_spec_carries_the_gravity_sizing_used(resu
     # gravity is no longer inside D: D is the friction and drag alone, below the load
     assert problem.plant.disturbance_max < lowering
     assert problem.move.distance_rad > 0  # the up stroke, the one that lifts
+
+
+def test_geared_candidate_problem_is_at_the_motor_shaft_and_solves_to_the_sizing_time():
+    # issue 20 item 4: the written problem is a [plant] box at the motor shaft, so a gear
+    # stage (R = 1.5 motor turns per screw turn on the vertical Z axis) enters the box,
+    # the move and the limits; `solve` gives sizing's exact time again.
+    from ballscrew_opt.planning.exact import solve_exact
+    from ballscrew_opt.sizing.spec import read_toml, sizing_spec_from_dict
+
+    doc = read_toml("problems/sizing_vertical_z.toml")
+    doc["drive"] = {**doc["drive"], "gear_ratio": 1.5, "gear_inertia_kgm2": 2.0e-6}
+    result = size(sizing_spec_from_dict(doc))
+    i = int(result.ranking[0])
+    problem = candidate_problem(result)
+    written = problem_document(result)
+    lead = float(result.candidates["lead_m"][i])
+    assert written["move"]["distance_rad"] == pytest.approx(2 * math.pi * 0.2 * 1.5 / lead,
+                                                            rel=1e-15)
+    assert written["rig"]["lead_m"] == pytest.approx(lead / 1.5, rel=1e-15)
+    # at the motor the screw's DN limit (4167 rpm of the screw, binding without the gear)
+    # is x R = 6250 rpm, so the motor's own 6000 rpm binds now
+    w = 2 * math.pi / 60
+    dn_motor = 1.5 * float(result.columns["dn_speed_limit_rpm"][i]) * w
+    assert dn_motor == pytest.approx(1.5 * 4166.67 * w, rel=1e-5)
+    assert written["limits"]["velocity_max_rad_s"] == pytest.approx(6000 * w, rel=1e-12)
+    assert str(result.columns["binding_speed_limit"][i]) == "motor_speed"
+    assert solve_exact(problem).t_f_s == pytest.approx(
+        float(result.columns["worst_case_time_s"][i]), rel=EXACT_RTOL)
+    assert "gear stage R = 1.5" in problem_text(result)

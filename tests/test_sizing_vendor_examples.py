@@ -9,6 +9,9 @@ Sources (see docs/sizing.md, "Published examples"):
 
 * Yaskawa Sigma-II Series SGMVH User's Manual, 11.1.1 Selection Example for Speed
   Control (p. 11-2): speed diagram, rotation speed, load torque, load inertias.
+* Yaskawa Sigma-V Series (E-V-MD) User's Manual, 2.2.2 Selection Calculations (p. 2-5):
+  the same kind of axis through a 1/2 gear (R = 2) -- motor and screw speeds, load
+  torque and inertias at the motor shaft (issue 20 item 4).
 * THK LM Guide Actuator KR, catalogue No. 209-6E, Examples of Rated Life Span
   Calculations (p. 12): buckling load of the ball screw over the mounting span.
 * FANUC AC Servo Motor alpha-i/alpha-iS series Descriptions B-65262EN/03, 3.2.1
@@ -71,6 +74,102 @@ def test_yaskawa_sigma2_speed_control_example():
     assert _printed(j_l1 * 1e4, 12.7, 0.1)
     assert _printed(col["screw_inertia_kgm2"] * 1e4, 27.7, 0.1)
     assert _printed(col["load_inertia_kgm2"] * 1e4, 44.9, 0.1)
+
+
+def test_yaskawa_sigma5_geared_example():
+    # A 1/2 gear (R = 2 motor turns per screw turn) between motor and screw: every
+    # printed figure within 1 % (the acceptance of issue 20 item 4), and to its rounding.
+    spec, col, ph = _one("yaskawa_sigma5_gear.toml", "yaskawa_sigma5_screw.csv")
+    # (2) n_L = v_L / P_B = 15 / 0.01 = 1500 min^-1 at the screw, n_M = n_L R = 3000 at the
+    # motor (exact in the example); the trapezoid cruises at 0.275 / 1.1 s = 0.25 m/s.
+    assert col["peak_speed_rpm"] == pytest.approx(3000.0, rel=1e-12)
+    assert col["screw_peak_speed_rpm"] == pytest.approx(1500.0, rel=1e-12)
+    # The screw-side checks run at the screw's speed, the motor-side ones at the motor's:
+    # DN = 1.05 x 20 mm (d_m estimated) x 1500 = 31 500 of the row's 70 000.
+    assert col["util_dn_value"] == pytest.approx(1.05 * 20.0 * 1500.0 / 70000.0, rel=1e-12)
+    assert col["util_critical_speed"] == pytest.approx(1500.0 / col["critical_speed_rpm"],
+                                                       rel=1e-12)
+    assert col["util_motor_speed"] == pytest.approx(3000.0 / 6000.0, rel=1e-12)  # stand-in
+    # (3) T_L = 9.8 mu m P_B / (2 pi R eta) = 9.8 x 0.2 x 250 x 0.01 / (2 pi 2 x 0.9) =
+    # 0.4332, printed 0.43; bsopt's g = 9.80665 gives 0.43355 (+0.07 % on the unrounded
+    # value, +0.83 % on the printed one, which it still rounds to).
+    t_l = ph[(0, "constant speed")]["torque_nm"][0]
+    assert t_l == pytest.approx(9.8 * 0.2 * 250 * 0.01 / (2 * math.pi * 2 * 0.9), rel=1e-3)
+    assert t_l == pytest.approx(0.43, rel=0.01) and _printed(t_l, 0.43, 0.01)
+    # (4) inertias at the motor shaft, printed to 0.01e-4 kg m^2:
+    # J_L1 = m (P_B / (2 pi R))^2 = 250 (0.01 / 4 pi)^2 = 1.583e-4 (printed 1.58e-4),
+    # J_B = pi/32 rho l_B d_B^4 / R^2 = 0.309e-4 (printed 0.31e-4), J_G = 0.40e-4,
+    # J_L = J_L1 + J_B + J_G = 2.292e-4 (printed 2.29e-4).
+    j_b = col["screw_inertia_kgm2"] / 2.0**2  # the column is the screw's own, at the screw
+    j_l1 = col["load_inertia_kgm2"] - j_b - 0.40e-4
+    for value, printed in ((j_l1, 1.58e-4), (j_b, 0.31e-4), (col["load_inertia_kgm2"], 2.29e-4)):
+        assert value == pytest.approx(printed, rel=0.01)
+        assert _printed(value * 1e4, printed * 1e4, 0.01)
+    # (5) load moving power P_O = 2 pi n_M T_L / 60 = 135 W (printed, from T_L = 0.43):
+    # bsopt's unrounded T_L gives 136.2 W (+0.9 %).
+    assert 2 * math.pi * 3000 / 60 * t_l == pytest.approx(135.0, rel=0.01)
+    # The move in motor angle: 2 pi x 0.275 m x R / P_B = 345.58 rad.
+    assert col["distance_rad"] == pytest.approx(2 * math.pi * 0.275 * 2 / 0.01, rel=1e-12)
+
+
+def test_gear_stage_is_an_axis_of_lead_l_over_r_by_hand():
+    # Seen from the motor, a gear stage of ratio R and efficiency eta_g is a screw of lead
+    # l / R and efficiency eta eta_g whose rotating screw-side parts count 1 / R^2; a
+    # hand-made ungeared twin (lead 5 mm, J_screw and J_coupling / 4 moved into the
+    # coupling key, eta 0.9 x 0.95) must give the same box, torques and motor speeds.
+    import dataclasses
+
+    from ballscrew_opt.sizing.evaluate import Candidates
+    from ballscrew_opt.sizing.spec import sizing_spec_from_dict
+
+    base = {"move": {"stroke_m": 0.2, "move_time_s": 0.5, "dwell_s": 0.2},
+            "load": {"mass_min_kg": 20.0, "mass_max_kg": 30.0, "orientation": "vertical",
+                     "guide_friction_force_n": 20.0, "guide_friction_force_min_n": 10.0,
+                     "external_force_n": 15.0, "guide_damping_max_ns_m": 50.0},
+            "drive": {"overall_length_m": 0.6, "coupling_inertia_kgm2": 4.0e-5,
+                      "inertia_tolerance": 0.1, "torque_gain_tolerance": 0.05,
+                      "motor_damping_max_nms_rad": 1e-4, "screw_damping_max_nms_rad": 4e-4,
+                      "efficiency": 0.9}}
+    geared = sizing_spec_from_dict({**base, "drive": {**base["drive"], "gear_ratio": 2.0,
+                                                      "gear_efficiency": 0.95,
+                                                      "gear_inertia_kgm2": 1.0e-5}})
+    motor = {"rated_power_w": 400.0, "rated_torque_nm": 1.27, "peak_torque_nm": 4.46,
+             "rotor_inertia_kgm2": 0.67e-4, "rated_speed_rpm": 3000.0, "max_speed_rpm": 6000.0}
+    screw = {"nominal_diameter_m": 0.02, "root_diameter_m": 0.017, "dynamic_load_rating_n": 2e4,
+             "static_load_rating_n": 4e4, "dn_limit_mm_rpm": 7e4}
+    c_geared = Candidates.from_arrays(**motor, **screw, lead_m=0.01)
+    j_screw = math.pi * 7850.0 * 0.6 * 0.02**4 / 32  # 7.3984e-6 kg m^2 at the screw
+    twin = sizing_spec_from_dict({**base, "drive": {
+        **base["drive"], "efficiency": 0.9 * 0.95, "screw_density_kg_m3": 1e-9,
+        "coupling_inertia_kgm2": 1.0e-5 + (j_screw + 4.0e-5) / 4,
+        "screw_damping_max_nms_rad": 4e-4 / 4}})
+    c_twin = Candidates.from_arrays(**motor, **screw, lead_m=0.005)
+    g = _evaluate_block(geared, c_geared)
+    t = _evaluate_block(twin, c_twin)
+    for key in ("beta_min", "beta_max", "alpha_max", "disturbance_max_nm", "coulomb_min_nm",
+                "coulomb_max_nm", "constant_load_min_nm", "constant_load_max_nm",
+                "worst_case_time_s", "required_torque_time_optimal_nm", "rms_torque_nm",
+                "peak_speed_rpm", "hold_torque_nm", "max_axial_load_n", "distance_rad"):
+        # 1e-9: the twin's shaft of density 1e-9 kg/m^3 adds ~1e-18 kg m^2
+        np.testing.assert_allclose(g[key], t[key], rtol=1e-9, err_msg=key)
+    # The preload drag is the one term that does not reduce to the twin (its lead angle
+    # is the screw's): with no preload here, none. The screw-side speeds are the screw's.
+    assert g["screw_peak_speed_rpm"][0] == pytest.approx(g["peak_speed_rpm"][0] / 2, rel=1e-12)
+    assert dataclasses.asdict(geared.drive)["gear_ratio"] == 2.0
+
+
+def test_gear_keys_are_checked():
+    from ballscrew_opt.errors import SpecError
+    from ballscrew_opt.sizing.spec import sizing_spec_from_dict
+
+    base = {"move": {"stroke_m": 0.2, "move_time_s": 0.5},
+            "load": {"mass_min_kg": 1.0, "mass_max_kg": 2.0},
+            "drive": {"overall_length_m": 0.5}}
+    for key, value, rule in (("gear_ratio", 0.0, "must be > 0"),
+                             ("gear_efficiency", 1.2, r"must be in \(0, 1\]"),
+                             ("gear_inertia_kgm2", -1e-6, "must be >= 0")):
+        with pytest.raises(SpecError, match=rf"^`drive.{key}` \({value!r}\) {rule}$"):
+            sizing_spec_from_dict({**base, "drive": {**base["drive"], key: value}})
 
 
 def test_thk_kr_buckling_over_the_mounting_span():

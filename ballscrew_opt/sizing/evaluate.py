@@ -115,21 +115,31 @@ def candidate_grid(motors: Catalogue, screws: Catalogue) -> Candidates:
     return Candidates(mi, si, values)
 
 
-def load_inertia_kgm2(spec: SizingSpec, c: Candidates, screw_inertia=None) -> np.ndarray:
+def motor_travel_m(spec: SizingSpec, c: Candidates) -> np.ndarray:
+    """Nut travel per motor revolution, l / R, m (R = ``drive.gear_ratio``; the lead
+    without a gear). Every shaft quantity of sizing is at the motor shaft."""
+    return c["lead_m"] / spec.drive.gear_ratio
+
+
+def load_inertia_kgm2(spec: SizingSpec, c: Candidates, mass_kg=None) -> np.ndarray:
     """Load inertia reflected to the motor shaft, for the inertia-ratio check, kg m^2.
 
     The vendors' definition (Yaskawa SigmaSelect, Panasonic MINAS, Mitsubishi
-    MELSERVO: load-to-motor inertia ratio = J_load / J_motor): screw + coupling +
-    M (l/2pi)^2, *without* the rotor and *without* ``drive.inertia_tolerance``
-    (that factor belongs to the uncertainty box, not to the guideline). bsopt uses
-    the maximum load mass ``load.mass_max_kg``: the heaviest load is the one that
-    stresses the guideline, and it is the mass every other check uses.
+    MELSERVO: load-to-motor inertia ratio = J_load / J_motor): gear + (screw +
+    coupling) / R^2 + M (l / (2 pi R))^2, *without* the rotor and *without*
+    ``drive.inertia_tolerance`` (that factor belongs to the uncertainty box, not to
+    the guideline). bsopt uses the maximum load mass ``load.mass_max_kg`` (or
+    ``mass_kg``): the heaviest load is the one that stresses the guideline, and it
+    is the mass every other check uses. The same sum as
+    :func:`ballscrew_opt.axis.axis_box`'s ``driven_inertia_kgm2`` + ``load_inertia_max_kgm2``.
     """
-    if screw_inertia is None:
-        screw_inertia = physics.cylinder_inertia_kgm2(
-            spec.drive.length_m, c["nominal_diameter_m"], spec.drive.screw_density_kg_m3)
-    return (screw_inertia + spec.drive.coupling_inertia_kgm2
-            + physics.reflected_mass_inertia_kgm2(spec.load.mass_max_kg, c["lead_m"]))
+    drive = spec.drive
+    ratio_sq = drive.gear_ratio**2
+    screw = physics.cylinder_inertia_kgm2(drive.length_m, c["nominal_diameter_m"],
+                                          drive.screw_density_kg_m3)
+    mass = spec.load.mass_max_kg if mass_kg is None else mass_kg
+    return (drive.gear_inertia_kgm2 + screw / ratio_sq + drive.coupling_inertia_kgm2 / ratio_sq
+            + physics.reflected_mass_inertia_kgm2(mass, motor_travel_m(spec, c)))
 
 
 def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = None,
@@ -162,24 +172,28 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
     m_lo = load.mass_min_kg if mass_min_kg is None else mass_min_kg
     m_hi = load.mass_max_kg if mass_max_kg is None else mass_max_kg
     lead = c["lead_m"]
+    # At the motor shaft: travel l / R per motor turn, efficiency eta eta_gear (a gear
+    # stage between motor and screw, drive.gear_ratio; both are the lead and eta without).
+    travel = motor_travel_m(spec, c)
+    eff = drive.train_efficiency
     gain_min, gain_max = 1.0 - drive.torque_gain_tolerance, 1.0 + drive.torque_gain_tolerance
     # Gravity is a known-sign constant load (the one formula, ballscrew_opt.axis), not
     # part of the symmetric disturbance bound: a vertical axis lifts on its forward
     # move and lowers on its back move, each planned with its own edges.
-    load_min, load_max = gravity_load(m_lo, m_hi, lead, load.incline_deg, drive.efficiency,
+    load_min, load_max = gravity_load(m_lo, m_hi, travel, load.incline_deg, eff,
                                       gain_min, gain_max)
     # The guides' friction opposes the motion: dry friction f_c sgn(v) of the box, f_c
     # in [f_min, f_max] (load.guide_friction_range_n), through the screw as an [axis]
     # file's (ballscrew_opt.axis.guide_friction_load: the largest F l / (2 pi eta g_min),
     # the smallest eta F l / (2 pi g_max), the screw efficiency both ways as gravity).
     f_lo, f_hi = load.guide_friction_range_n(m_lo, m_hi)
-    coulomb_min = guide_friction_load(f_lo, lead, drive.efficiency, gain_min, gain_max)[0]
-    coulomb_max = guide_friction_load(f_hi, lead, drive.efficiency, gain_min, gain_max)[1]
+    coulomb_min = guide_friction_load(f_lo, travel, eff, gain_min, gain_max)[0]
+    coulomb_max = guide_friction_load(f_hi, travel, eff, gain_min, gain_max)[1]
     # The unknown-sign part: the external force, preload drag and the drive's
     # disturbance torque (all bounded in magnitude, either sign).
     load_torque = (
-        physics.force_to_torque_nm(load.external_force_n, lead, drive.efficiency)
-        + physics.preload_torque_nm(drive.preload_n, lead, c["nominal_diameter_m"])
+        physics.force_to_torque_nm(load.external_force_n, travel, eff)
+        + preload_torque_at_motor_nm(spec, c)
         + drive.disturbance_torque_nm
     )
     # The box: the same code as a physical problem file's [axis] (ballscrew_opt.axis).
@@ -197,9 +211,11 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
         guide_damping_max_ns_m=load.guide_damping_max_ns_m,
         gain_min=gain_min, gain_max=gain_max,
         disturbance_torque_nm=load_torque,
+        gear_ratio=drive.gear_ratio, gear_inertia_kgm2=drive.gear_inertia_kgm2,
     )
     load_min, load_max, coulomb_min, coulomb_max = (
-        np.broadcast_to(x, np.shape(lead)) for x in (load_min, load_max, coulomb_min, coulomb_max))
+        np.broadcast_to(x, np.shape(travel)) for x in (load_min, load_max, coulomb_min,
+                                                       coulomb_max))
     return {
         "box": PlantArrays(box["beta_min"], box["beta_max"], box["alpha_min"], box["alpha_max"],
                            box["disturbance_max"], coulomb_min, coulomb_max, load_min, load_max),
@@ -214,20 +230,29 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
         "constant_load_max": load_max,
         # Holding at rest (command, N m): the external force and the load's largest
         # pull; under margins.hold_rule = "thk" the guide friction helps (not below 0).
-        "hold_torque": hold_torque_nm(spec, lead, m_hi, load_min, load_max),
+        "hold_torque": hold_torque_nm(spec, travel, m_hi, load_min, load_max),
         "inertia_min_kgm2": box["inertia_min_kgm2"],
         "inertia_max_kgm2": box["inertia_max_kgm2"],
         "damping_min_nms_rad": box["damping_min_nms_rad"] + np.zeros_like(lead),
         "damping_max_nms_rad": box["damping_max_nms_rad"] + np.zeros_like(lead),
         "screw_inertia_kgm2": box["screw_inertia_kgm2"],
-        "load_inertia_kgm2": (box["screw_inertia_kgm2"] + drive.coupling_inertia_kgm2
-                              + physics.reflected_mass_inertia_kgm2(m_hi, lead)),
+        "load_inertia_kgm2": (box["driven_inertia_kgm2"]
+                              + physics.reflected_mass_inertia_kgm2(m_hi, travel)),
         "axial_force_const_n": np.full_like(lead, load.external_force_n + f_hi),
-        "distance_rad": spec.move.stroke_m * 2.0 * math.pi / lead,
+        "distance_rad": spec.move.stroke_m * 2.0 * math.pi / travel,
     }
 
 
-def hold_torque_nm(spec: SizingSpec, lead_m, mass_max_kg, load_min, load_max) -> np.ndarray:
+def preload_torque_at_motor_nm(spec: SizingSpec, c: Candidates) -> np.ndarray:
+    """The nut's preload drag torque at the motor shaft, T_d / (R eta_gear), N m
+    (:func:`ballscrew_opt.sizing.physics.preload_torque_nm` at the screw, its lead
+    angle from the screw's own lead)."""
+    drive = spec.drive
+    return physics.preload_torque_nm(drive.preload_n, c["lead_m"], c["nominal_diameter_m"]) / (
+        drive.gear_ratio * drive.gear_efficiency)
+
+
+def hold_torque_nm(spec: SizingSpec, travel_m, mass_max_kg, load_min, load_max) -> np.ndarray:
     """Command torque of a servo-held dwell, N m (``margins.hold_rule``), vectorised.
 
     ``conservative``: T_s = F_ext l / (2 pi eta g_min) + max(L_max, -L_min), L the
@@ -238,7 +263,7 @@ def hold_torque_nm(spec: SizingSpec, lead_m, mass_max_kg, load_min, load_max) ->
     """
     load, drive = spec.load, spec.drive
     gain_min = 1.0 - drive.torque_gain_tolerance
-    per_newton = physics.force_to_torque_nm(1.0, lead_m, drive.efficiency) / gain_min
+    per_newton = physics.force_to_torque_nm(1.0, travel_m, drive.train_efficiency) / gain_min
     gravity = np.maximum(load_max, -load_min)
     if spec.margins.hold_rule == "thk":
         gravity = np.maximum(gravity - load.guide_friction_n(mass_max_kg) * per_newton, 0.0)
@@ -259,7 +284,10 @@ def ball_centre_diameter_m(c: Candidates) -> tuple[np.ndarray, np.ndarray]:
 
 
 def speed_limits(spec: SizingSpec, c: Candidates) -> dict[str, np.ndarray]:
-    """Each speed allowance in rad/s, and their minimum ``velocity_limit_rad_s``.
+    """Each speed allowance in rad/s of the motor, and their minimum ``velocity_limit_rad_s``.
+
+    The screw-side allowances (critical speed, DN) are the screw's speeds times
+    ``drive.gear_ratio`` R (the motor turns R times the screw).
 
     The critical speed uses ``drive.critical_speed_length_m`` and its fixity (falling
     back to the overall length and ``end_fixity``) and the shaft's density
@@ -274,11 +302,12 @@ def speed_limits(spec: SizingSpec, c: Candidates) -> dict[str, np.ndarray]:
         spec.margins.critical_speed_safety, density_kg_m3=drive.screw_density_kg_m3,
     )
     d_m, _ = ball_centre_diameter_m(c)
+    ratio = drive.gear_ratio  # the screw turns 1/R of the motor: its limits x R at the motor
     limits = {
         "motor_speed": c["max_speed_rpm"] * RPM_TO_RAD_S,
-        "critical_speed": critical_rpm * RPM_TO_RAD_S,
-        "dn_value": c["dn_limit_mm_rpm"] / (d_m * 1e3) * RPM_TO_RAD_S,
-        "linear_speed": spec.drive.max_linear_speed_m_s * 2.0 * math.pi / c["lead_m"],
+        "critical_speed": critical_rpm * RPM_TO_RAD_S * ratio,
+        "dn_value": c["dn_limit_mm_rpm"] / (d_m * 1e3) * RPM_TO_RAD_S * ratio,
+        "linear_speed": spec.drive.max_linear_speed_m_s * 2.0 * math.pi / motor_travel_m(spec, c),
     }
     if spec.margins.rated_speed_rule == "peak":
         limits["rated_speed"] = c["rated_speed_rpm"] * RPM_TO_RAD_S
@@ -408,7 +437,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
     m, load, drive = spec.margins, spec.load, spec.drive
     sp = speed_limits(spec, c)
     v_lim = sp["velocity_limit_rad_s"]
-    lead = c["lead_m"]
+    lead = motor_travel_m(spec, c)  # nut travel per motor revolution (the lead without a gear)
+    ratio, eff = drive.gear_ratio, drive.train_efficiency
     to_linear = lead / (2.0 * math.pi)
     peak = c["peak_torque_nm"]
     eta = m.feedback_fraction * peak
@@ -419,7 +449,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
     g = physics.GRAVITY_M_S2
     n = len(c)
     zero = np.zeros(n)
-    preload_torque = physics.preload_torque_nm(drive.preload_n, lead, c["nominal_diameter_m"])
+    preload_torque = preload_torque_at_motor_nm(spec, c)
     with_curve = m.torque_speed == "curve"
     curve_speeds, curve_torques, curve_estimated = candidate_curves(c)
     curve = (curve_speeds, curve_torques) if with_curve else None
@@ -490,9 +520,10 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         f_resist = load.guide_friction_n(m_hi) + load.external_force_n \
             + load.guide_damping_max_ns_m * v_lin
         f_ext = grav_n + s * f_resist  # force the screw must push with (+ = forward/up)
-        t_ext = (grav_torque + s * physics.force_to_torque_nm(f_resist, lead, drive.efficiency)
+        t_ext = (grav_torque + s * physics.force_to_torque_nm(f_resist, lead, eff)
                  + s * (preload_torque + drive.disturbance_torque_nm
-                        + (drive.motor_damping_max_nms_rad + drive.screw_damping_max_nms_rad)
+                        + (drive.motor_damping_max_nms_rad
+                           + drive.screw_damping_max_nms_rad / ratio**2)
                         * v_peak))
         j_max = ax["inertia_max_kgm2"]
         seg_regen = zero
@@ -509,7 +540,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
             # the torque is F l / (2 pi eta), so it returns F x (no screw loss, no reverse
             # efficiency); the inertia part is reduced by eta. Motor and drive losses are
             # not deducted: an upper bound (issue 20 item 7; the sheet says the same).
-            regen = np.maximum(-energy, 0.0) * drive.efficiency
+            regen = np.maximum(-energy, 0.0) * eff
             seg_regen = seg_regen + regen
             peak_power = np.maximum(peak_power, np.abs(torque) * gain_min * v_peak)
             torque_peak_signed = np.maximum(torque_peak_signed, np.where(dur > 0, np.abs(torque),
@@ -530,7 +561,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
             # exactly, plus b^2 (integral of v^2 dt) bounded by b^2 v_pk X_p.
             t_ext0 = (grav_torque + s * physics.force_to_torque_nm(
                 load.guide_friction_n(m_hi) + load.external_force_n,
-                lead, drive.efficiency) + s * (preload_torque + drive.disturbance_torque_nm))
+                lead, eff) + s * (preload_torque + drive.disturbance_torque_nm))
             c0, c_pk = s * t_ext0, s * t_ext  # in the move's own direction
             b_v = np.where(v_peak > 0, (c_pk - c0) / np.where(v_peak > 0, v_peak, 1.0), 0.0)
             mean_c = 0.5 * (c0 + c_pk) * v_peak
@@ -574,7 +605,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         f_mean_back = physics.mean_axial_load_n(np.maximum(-forces_a, 0.0), revs_a)
         f_mean = np.maximum(f_mean_fwd, f_mean_back)
     life_rev = physics.l10_life_rev(c["dynamic_load_rating_n"], f_mean, m.load_factor_fw)
-    revs_per_cycle = revs_a.sum(axis=-1)
+    revs_per_cycle = revs_a.sum(axis=-1) / ratio  # the screw's (life counts screw turns)
     life_h = life_rev / revs_per_cycle * cycle_s / SECONDS_PER_HOUR
     buckling = physics.buckling_load_n(
         c["root_diameter_m"], drive.buckling_span_m, drive.buckling_end_fixity, m.buckling_safety
@@ -634,8 +665,11 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "velocity_limit_rad_s": v_lim,
         "distance_rad": r,
         "binding_speed_limit": sp["binding_speed_limit"],
-        "critical_speed_rpm": sp["critical_speed"] / RPM_TO_RAD_S,
-        "dn_speed_limit_rpm": sp["dn_value"] / RPM_TO_RAD_S,
+        # the screw's own speeds (the limits above at the motor are these x R)
+        "critical_speed_rpm": sp["critical_speed"] / RPM_TO_RAD_S / ratio,
+        "dn_speed_limit_rpm": sp["dn_value"] / RPM_TO_RAD_S / ratio,
+        "screw_peak_speed_rpm": v_peak_max / RPM_TO_RAD_S / ratio,
+        "gear_ratio": np.full(n, ratio),
         "ball_centre_diameter_m": d_m,
         "ball_centre_diameter_estimated": d_m_estimated,
         "max_axial_load_n": f_max,

@@ -19,7 +19,11 @@ sizing table shows:
 * ``[limits] velocity_max_rad_s`` -- the binding speed check (the smallest of the
   motor's maximum speed, the critical speed with its safety, the DN limit and
   ``drive.max_linear_speed_m_s``);
-* ``[move] distance_rad`` -- the stroke turned into shaft angle, 2 pi stroke / lead;
+* ``[move] distance_rad`` -- the stroke turned into motor-shaft angle, 2 pi stroke R /
+  lead (R = ``drive.gear_ratio``, 1 without a gear). The problem is a ``[plant]`` box
+  at the motor shaft, so a gear stage simply enters the box (J, B, loads reflected
+  through it), the move and the limits; ``rig.lead_m`` is the travel per motor turn,
+  lead / R;
 * ``[rig]`` -- the lead, the screw, the motor power, the inertia and damping
   ranges at the shaft (kg m^2, N m s/rad) behind the box, and the encoder
   (``drive.encoder_counts_per_rev``: simulate's settling band is 10 counts);
@@ -112,9 +116,12 @@ def problem_document(result: SizingResult, rank: int = 1, name: str = "rank") ->
     c = result.candidates
     peak = float(c["peak_torque_nm"][i])
     title = f"{spec.title or 'sizing'} -- rank {rank}: {result.name(i)}"
+    # Travel per motor turn: the lead, divided by a gear stage's ratio (the problem's
+    # shaft is the motor's: rig.lead_m converts distance_m and the settling band).
+    travel = float(c["lead_m"][i]) / spec.drive.gear_ratio
     rig: dict[str, float] = {
         "motor_power_w": float(c["rated_power_w"][i]),
-        "lead_m": float(c["lead_m"][i]),
+        "lead_m": travel,
         "screw_length_m": float(spec.drive.length_m),
         "screw_diameter_m": float(c["nominal_diameter_m"][i]),
         "inertia_min_kgm2": _number(result, "inertia_min_kgm2", i),
@@ -141,7 +148,7 @@ def problem_document(result: SizingResult, rank: int = 1, name: str = "rank") ->
         },
         "input": _input_section(result, i, peak),
         "controller": _default_controller(-peak, peak, spec.drive.encoder_counts_per_rev,
-                                        float(result.candidates["lead_m"][i])),
+                                          travel),
         "limits": {"velocity_max_rad_s": _number(result, "velocity_limit_rad_s", i)},
         "rig": rig,
     }
@@ -211,6 +218,9 @@ def _header(result: SizingResult, rank: int, i: int) -> str:
         f"  motor {motor_text}, peak {float(c['peak_torque_nm'][i]):g} N m",
         f"  screw {screw_text}, lead {float(c['lead_m'][i]) * 1e3:g} mm" if screw_text
         else f"  lead {float(c['lead_m'][i]) * 1e3:g} mm",
+        *([f"  gear stage R = {spec.drive.gear_ratio:g} motor turns per screw turn: the box,"
+           " the move and the limits are at the motor shaft"]
+          if spec.drive.gear_ratio != 1.0 else []),
         f"  load {spec.load.mass_min_kg:g}-{spec.load.mass_max_kg:g} kg, stroke "
         f"{spec.move.stroke_m:g} m ({spec.load.orientation})",
         f"Sizing timed it at t_wc = {_number(result, 'worst_case_time_s', i):.6g} s (the exact "
@@ -233,7 +243,8 @@ def problem_text(result: SizingResult, rank: int = 1, name: str = "rank") -> str
     spec = result.spec
     fraction = spec.margins.feedback_fraction
     comments = {
-        "move.distance_rad": "rad of the screw shaft: 2 pi stroke / lead",
+        "move.distance_rad": "rad of the motor shaft: 2 pi stroke R / lead (R the gear ratio, "
+                             "1 without a gear)",
         "plant": "per unit torque command; the box sizing timed the candidate with",
         "plant.beta_min": "kg m^2 = N m s^2/rad: J_min / g_max",
         "plant.beta_max": "kg m^2: J_max / g_min",
@@ -261,7 +272,7 @@ def problem_text(result: SizingResult, rank: int = 1, name: str = "rank") -> str
         + str(result.columns["binding_speed_limit"][i]).replace("_", " ") + " (binding)",
         "rig": "the candidate's data; J and B at the motor shaft",
         "rig.motor_power_w": "W, rated",
-        "rig.lead_m": "m/rev",
+        "rig.lead_m": "m per motor rev: the screw lead / gear ratio R",
         "rig.screw_length_m": "m",
         "rig.screw_diameter_m": "m, nominal",
         "rig.inertia_min_kgm2": "kg m^2",

@@ -85,6 +85,8 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
     mm, sm = motor.get("model", "motor"), screw.get("model", "screw")
     val = {k: float(v[0]) for k, v in cand.values.items()}
     n_peak = col["peak_speed_rpm"]
+    n_screw = col["screw_peak_speed_rpm"]  # n_peak / drive.gear_ratio
+    gear = _gear_inputs(spec, n_peak, n_screw)
     lam, n_fix = physics.END_FIXITY[drive.critical_end_fixity][0], physics.END_FIXITY[
         drive.buckling_end_fixity][1]
     profile = spec.move.profile
@@ -130,9 +132,10 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
         check("motor_speed", "peak motor speed over the motor's maximum speed",
               [_cat("motor", mm, "max_speed_rpm", "n_max", "rpm", val["max_speed_rpm"])],
               n_peak, val["max_speed_rpm"], "rpm", "catalogue"),
-        check("critical_speed", "peak speed over safety x (60/2pi) lambda^2/L^2 sqrt(E I/(rho "
-              "A)), I/A = d_r^2/16, over the span between the supports",
-              [_cat("screw", sm, "root_diameter_m", "d_r root diameter", "m",
+        check("critical_speed", "peak screw speed over safety x (60/2pi) lambda^2/L^2 sqrt(E "
+              "I/(rho A)), I/A = d_r^2/16, over the span between the supports",
+              [*gear,
+               _cat("screw", sm, "root_diameter_m", "d_r root diameter", "m",
                     val["root_diameter_m"]),
                _spec_input(spec, "drive.critical_speed_length_m", "L span between supports",
                            "m", drive.critical_span_m),
@@ -143,22 +146,23 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
                         "THK A15 (steel)"),
                _spec_input(spec, "drive.screw_density_kg_m3", "rho shaft density", "kg/m^3"),
                _spec_input(spec, "margins.critical_speed_safety", "safety", "")],
-              n_peak, col["critical_speed_rpm"], "rpm", "THK A15 eq (7); HIWIN 80 %",
+              n_screw, col["critical_speed_rpm"], "rpm", "THK A15 eq (7); HIWIN 80 %",
               "" if drive.critical_speed_length_m is not None else
               "span = overall length (drive.critical_speed_length_m not given)"),
-        check("dn_value", "d_m [mm] x peak speed [rpm] over the DN limit",
-              [_derived("d_m ball-centre diameter", "m", col["ball_centre_diameter_m"],
+        check("dn_value", "d_m [mm] x peak screw speed [rpm] over the DN limit",
+              [*gear,
+               _derived("d_m ball-centre diameter", "m", col["ball_centre_diameter_m"],
                         f"estimated {BALL_CENTRE_ESTIMATE:g} x nominal" if est else
                         f"catalogue screw {sm} `ball_centre_diameter_m`"),
                _cat("screw", sm, "dn_limit_mm_rpm", "DN limit", "mm rpm",
                     val["dn_limit_mm_rpm"])],
-              col["ball_centre_diameter_m"] * 1e3 * n_peak, val["dn_limit_mm_rpm"], "mm rpm",
+              col["ball_centre_diameter_m"] * 1e3 * n_screw, val["dn_limit_mm_rpm"], "mm rpm",
               "DN with the ball-centre diameter (THK A15, HIWIN d_m n)",
               f"d_m estimated as {BALL_CENTRE_ESTIMATE:g} x the nominal diameter: the row "
               "has no ball_centre_diameter_m" if est else ""),
         check("linear_speed", "peak linear speed over the axis limit",
               [_spec_input(spec, "drive.max_linear_speed_m_s", "axis speed limit", "m/s")],
-              n_peak * RPM_TO_RAD_S * val["lead_m"] / (2 * math.pi),
+              n_screw * RPM_TO_RAD_S * val["lead_m"] / (2 * math.pi),
               drive.max_linear_speed_m_s, "m/s", "spec"),
         _rated_speed_check(check, spec, col, val, mm, util),
         check("buckling", "largest |axial load| over safety x N pi^2 E I / L^2, I = pi d_r^4/64, "
@@ -193,8 +197,14 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
               if drive.preload_n > 0 else
               "no preload: each direction's loads alone, the others as zero (THK)",
               "utilisation = required / calculated (the result must be >= the limit)"),
-        check("inertia_ratio", "(J_screw + J_coupling + m_max (l/2pi)^2) / J_M over the guideline",
-              [_derived("J_load", "kg m^2", col["load_inertia_kgm2"]),
+        check("inertia_ratio", "(J_gear + (J_screw + J_coupling) / R^2 + m_max (l/(2pi R))^2) / "
+              "J_M over the guideline, at the motor shaft",
+              [_spec_input(spec, "drive.gear_ratio", "R gear ratio", ""),
+               _spec_input(spec, "drive.gear_inertia_kgm2", "J_gear at the motor", "kg m^2"),
+               _derived("J_screw at the screw", "kg m^2", col["screw_inertia_kgm2"]),
+               _spec_input(spec, "drive.coupling_inertia_kgm2", "J_coupling at the screw",
+                           "kg m^2"),
+               _derived("J_load", "kg m^2", col["load_inertia_kgm2"]),
                _cat("motor", mm, "rotor_inertia_kgm2", "J_M", "kg m^2",
                     val["rotor_inertia_kgm2"])],
               col["inertia_ratio"], m.inertia_ratio_max, "",
@@ -223,7 +233,7 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
          "speed_rpm": float(p["speed_rad_s"][0]) / RPM_TO_RAD_S,
          "axial_force_n": float(p["axial_force_n"][0]), "torque_nm": float(p["torque_nm"][0]),
          "revolutions": float(p["revolutions"][0]),
-         "distance_m": float(p["revolutions"][0]) * val["lead_m"],
+         "distance_m": float(p["revolutions"][0]) * val["lead_m"] / drive.gear_ratio,
          "regen_energy_j": float(p["regen_energy_j"][0])}
         for p in block["_phases"]
     ]
@@ -254,6 +264,17 @@ def _hold_inputs(spec, col, val, sm) -> list[dict]:
         _spec_input(spec, "margins.hold_rule", "hold rule", ""),
         _derived("T_s servo hold torque", "N m", col["hold_torque_nm"]),
     ]
+
+
+def _gear_inputs(spec, n_motor: float, n_screw: float) -> list[dict]:
+    """The gear stage's rows of a screw-side speed check: R and the two speeds (none
+    without a gear)."""
+    if spec.drive.gear_ratio == 1.0 and "drive.gear_ratio" not in (spec.given_keys or ()):
+        return []
+    return [_spec_input(spec, "drive.gear_ratio", "R gear ratio (motor turns per screw turn)",
+                        ""),
+            _derived("n_peak motor", "rpm", n_motor),
+            _derived("n_screw = n_peak / R", "rpm", n_screw)]
 
 
 def _box_inputs(spec, col) -> list[dict]:
@@ -358,7 +379,8 @@ def sheet_text(sheet: dict, width: int = SHEET_WIDTH) -> str:
     wrap(f"peak mechanical power {_fmt(sheet['peak_power_w'])} W")
     out.append("")
     out.append("Duty cycle (one row per phase; torque at the motor, signed)")
-    out.append("(n the phase's top speed; rev and x signed, + forward/up)")
+    out.append("(n the motor's top speed in the phase, rev motor turns; rev and x signed,")
+    out.append(" + forward/up)")
     out.append(f"{'seg':>3} {'phase':<15} {'t s':>7} {'n rpm':>7} {'rev':>7} {'x m':>7} "
                f"{'F_a N':>9} {'T N m':>8} {'regen J':>8}")
     for p in sheet["cycle"]:

@@ -327,6 +327,7 @@ class SizingDrive:
     preload_n : float, N, >= 0
         Nut preload F_a0 (drag torque and life).
     coupling_inertia_kgm2 : float, kg m^2, >= 0
+        The coupling on the screw shaft (reflected with 1 / R^2 through a gear stage).
     inertia_tolerance : float in [0, 1)
         Relative uncertainty of the rotating inertia J_M + J_screw + J_coupling.
     motor_damping_min_nms_rad ... screw_damping_max_nms_rad : float, N m s/rad
@@ -344,6 +345,19 @@ class SizingDrive:
         A motor (a screw) already chosen: only the catalogue's row of this model
         takes part (checked, ranked and written like any candidate). None: every
         one.
+    gear_ratio : float, > 0, default 1
+        A gear stage (belt or gearbox) between motor and screw: motor turns per
+        screw turn R (2 for a 1:2 reduction, Yaskawa's "1/R = 1/2"). The motor
+        turns R times the screw; loads reflect to the motor with 1 / R (torques) and
+        1 / R^2 (inertia, damping). Screw-side checks (DN, critical speed) run at
+        the screw speed, motor-side checks at the motor speed.
+    gear_inertia_kgm2 : float, kg m^2, >= 0, default 0
+        The gear stage's inertia at the motor shaft (its input and output sides
+        reflected there, as vendors list it). ``coupling_inertia_kgm2`` is on the
+        screw shaft (reflected with 1 / R^2).
+    gear_efficiency : float in (0, 1], default 1
+        The gear stage's efficiency: force torques at the motor are F l / (2 pi
+        eta eta_gear R).
     encoder_counts_per_rev : float, whole number > 0, default 131072 (17 bit)
         The motor encoder. Sizing does not use it; ``--write-problem`` writes it to
         ``rig.encoder_counts_per_rev``, where it sets the settling band of
@@ -374,6 +388,9 @@ class SizingDrive:
     disturbance_torque_nm: float = 0.0
     max_linear_speed_m_s: float = math.inf
     lead_m: float | None = None
+    gear_ratio: float = 1.0
+    gear_inertia_kgm2: float = 0.0
+    gear_efficiency: float = 1.0
     encoder_counts_per_rev: float = DEFAULT_ENCODER_COUNTS_PER_REV
     motor_model: str | None = None
     screw_model: str | None = None
@@ -419,8 +436,12 @@ class SizingDrive:
                 f"{_key(s, 'end_fixity')} ({self.end_fixity!r}) must be one of: "
                 + ", ".join(END_FIXITY)
             )
-        if not 0 < self.efficiency <= 1:
-            raise SpecError(f"{_key(s, 'efficiency')} ({self.efficiency!r}) must be in (0, 1]")
+        for name in ("efficiency", "gear_efficiency"):
+            value = getattr(self, name)
+            if not 0 < value <= 1:
+                raise SpecError(f"{_key(s, name)} ({value!r}) must be in (0, 1]")
+        _positive(self, "gear_ratio")
+        _positive(self, "gear_inertia_kgm2", allow_zero=True)
         _positive(
             self, "preload_n", "coupling_inertia_kgm2", "motor_damping_min_nms_rad",
             "screw_damping_min_nms_rad", "disturbance_torque_nm", allow_zero=True,
@@ -451,7 +472,11 @@ def _drive_properties(cls):
     def critical_end_fixity(self) -> str:
         return self.critical_speed_fixity or self.end_fixity
 
-    for f in (length_m, buckling_span_m, buckling_end_fixity, critical_span_m,
+    def train_efficiency(self) -> float:
+        """Efficiency from the motor to the nut, eta x eta_gear (force torques)."""
+        return self.efficiency * self.gear_efficiency
+
+    for f in (train_efficiency, length_m, buckling_span_m, buckling_end_fixity, critical_span_m,
               critical_end_fixity):
         setattr(cls, f.__name__, property(f))
     return cls
