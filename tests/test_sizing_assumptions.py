@@ -61,6 +61,9 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         # issue 20 item 4: no gear stage (ratio 1, no inertia, lossless)
                         "drive.gear_ratio", "drive.gear_inertia_kgm2",
                         "drive.gear_efficiency",
+                        # issue 20 item 3: a holding brake (none: the motor row's)
+                        "drive.brake_holding_torque_nm", "drive.brake_inertia_kgm2",
+                        "margins.brake_safety",
                         "drive.screw_model",
                         # issue 20: the rated-speed rule (peak, the vendors') and
                         # the hold rule (conservative: no friction credited)

@@ -405,3 +405,83 @@ def test_guide_friction_force_and_coefficient_are_exclusive():
     ):
         with pytest.raises(SpecError, match=message):
             sizing_spec_from_dict({**TOY_SPEC, "load": {**load, **extra}})
+
+
+# --- the holding brake of a vertical axis (issue 20 item 3) ------------------------------
+def test_brake_holding_torque_and_inertia_by_hand():
+    # TOY_SPEC vertical, 10 kg, efficiency 0.9, 5 N external force, a 0.5 N m brake of
+    # 2e-6 kg m^2: T_need = (10 x 9.80665 + 5) l / (2 pi 0.9) = 0.18226 N m on the 10 mm
+    # lead (0.09113 on the 5 mm one); x 1.5 (the default safety) / 0.5 = 0.54677.
+    from ballscrew_opt.sizing.evaluate import _evaluate_block
+
+    data = {**TOY_SPEC, "load": {**TOY_SPEC["load"], "orientation": "vertical",
+                                 "external_force_n": 5.0},
+            "drive": {**TOY_SPEC["drive"], "efficiency": 0.9, "brake_holding_torque_nm": 0.5,
+                      "brake_inertia_kgm2": 2.0e-6}}
+    spec = sizing_spec_from_dict(data)
+    assert spec.has_brake
+    cands = candidate_grid(catalogue_from_text(MOTORS_CSV, "motors.csv"),
+                           catalogue_from_text(SCREWS_CSV, "screws.csv"))
+    col = _evaluate_block(spec, cands)
+    need = (10 * 9.80665 + 5.0) * cands["lead_m"] / (2 * math.pi * 0.9)
+    np.testing.assert_allclose(col["brake_torque_needed_nm"], need, rtol=1e-12)
+    assert col["brake_torque_needed_nm"][cands["lead_m"] == 0.01][0] == pytest.approx(
+        0.18226, rel=1e-4)
+    np.testing.assert_allclose(col["util_brake_hold"], 1.5 * need / 0.5, rtol=1e-12)
+    assert col["util_brake_hold"][cands["lead_m"] == 0.01][0] == pytest.approx(0.54677,
+                                                                              rel=1e-4)
+    # the brake's inertia sits on the rotor: the box and the ratio's denominator grow
+    no_brake = sizing_spec_from_dict({**data, "drive": TOY_SPEC["drive"] | {"efficiency": 0.9}})
+    plain = _evaluate_block(no_brake, cands)
+    np.testing.assert_allclose(col["inertia_max_kgm2"] - plain["inertia_max_kgm2"], 2.0e-6,
+                               rtol=1e-9)
+    np.testing.assert_allclose(col["inertia_ratio"], plain["load_inertia_kgm2"]
+                               / (cands["rotor_inertia_kgm2"] + 2.0e-6), rtol=1e-12)
+    # without a brake the row is reported, not checked
+    assert not no_brake.has_brake
+    np.testing.assert_array_equal(plain["util_brake_hold"], 0.0)
+    assert np.all(np.isnan(plain["brake_holding_torque_nm"]))
+    # too weak a brake fails: 0.2 N m < 1.5 x 0.18226 on the 10 mm lead
+    weak = sizing_spec_from_dict({**data, "drive": {**data["drive"],
+                                                    "brake_holding_torque_nm": 0.2}})
+    assert _evaluate_block(weak, cands)["util_brake_hold"][cands["lead_m"] == 0.01][0] \
+        == pytest.approx(1.5 * 0.18226 / 0.2, rel=1e-4)
+
+
+def test_brake_from_the_motor_row_and_a_braked_dwell():
+    # A hold = "brake" dwell says the axis has a brake; the motor rows' own columns give
+    # its holding torque and inertia (the "small" row has a 0.3 N m brake of 1e-6).
+    from ballscrew_opt.sizing.evaluate import _evaluate_block
+
+    motors = catalogue_from_text(
+        MOTORS_CSV.replace("torque_constant_nm_a,source",
+                           "torque_constant_nm_a,brake_holding_torque_nm,brake_inertia_kgm2,source")
+        .replace("0.1,hand-made", "0.1,0.3,1e-6,hand-made")
+        .replace("0.3,hand-made", "0.3,,,hand-made").replace("0.5,hand-made", "0.5,,,hand-made"),
+        "motors.csv")
+    cycle = [{"type": "move", "time_s": 0.5, "stroke_m": 0.2, "direction": 1},
+             {"type": "dwell", "time_s": 0.5, "hold": "brake"},
+             {"type": "move", "time_s": 0.5, "stroke_m": 0.2, "direction": -1}]
+    spec = sizing_spec_from_dict({**TOY_SPEC, "move": {}, "cycle": cycle,
+                                  "load": {**TOY_SPEC["load"], "orientation": "vertical"}})
+    assert spec.has_brake
+    cands = candidate_grid(motors, catalogue_from_text(SCREWS_CSV, "screws.csv"))
+    col = _evaluate_block(spec, cands)
+    small = cands.motor_index == 0
+    need = 10 * 9.80665 * cands["lead_m"] / (2 * math.pi)  # efficiency 1 in TOY_SPEC
+    np.testing.assert_allclose(col["util_brake_hold"][small], 1.5 * need[small] / 0.3,
+                               rtol=1e-12)
+    np.testing.assert_array_equal(col["util_brake_hold"][~small], 0.0)  # no brake data
+    np.testing.assert_array_equal(col["brake_inertia_kgm2"][small], 1e-6)
+    np.testing.assert_array_equal(col["brake_inertia_kgm2"][~small], 0.0)
+
+
+def test_brake_keys_are_checked():
+    from ballscrew_opt.errors import SpecError
+
+    for section, key, value, rule in (("drive", "brake_holding_torque_nm", 0.0, "must be > 0"),
+                                      ("drive", "brake_inertia_kgm2", -1.0, "must be >= 0"),
+                                      ("margins", "brake_safety", 0.9, "must be >= 1")):
+        data = {**TOY_SPEC, section: {**TOY_SPEC[section], key: value}}
+        with pytest.raises(SpecError, match=rf"^`{section}.{key}` \({value!r}\) {rule}$"):
+            sizing_spec_from_dict(data)

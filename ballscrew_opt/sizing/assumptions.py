@@ -53,6 +53,8 @@ UNITS: dict[str, str] = {
     "drive.disturbance_torque_nm": "N m",
     "drive.max_linear_speed_m_s": "m/s",
     "drive.lead_m": "m",
+    "drive.brake_holding_torque_nm": "N m",
+    "drive.brake_inertia_kgm2": "kg m^2",
     "drive.gear_ratio": "",
     "drive.gear_inertia_kgm2": "kg m^2",
     "drive.gear_efficiency": "",
@@ -71,6 +73,7 @@ UNITS: dict[str, str] = {
     "margins.torque_speed": "",
     "margins.rated_speed_rule": "",
     "margins.hold_rule": "",
+    "margins.brake_safety": "",
 }
 
 #: Keys whose zero default means "no uncertainty" (checked by :func:`uncertainty_warning`).

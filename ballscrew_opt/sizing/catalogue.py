@@ -46,7 +46,10 @@ TEXT_COLUMNS = ("model", "vendor", "source")
 #: holds and the peak torque left at the maximum speed (see :func:`motor_curves`);
 #: screw: the ball-centre (pitch circle) diameter d_m.
 OPTIONAL_MOTOR_COLUMNS = ("regen_energy_capacity_j", "regen_power_capacity_w",
-                          "knee_speed_rpm", "torque_at_max_speed_nm")
+                          "knee_speed_rpm", "torque_at_max_speed_nm",
+                          # a holding brake: its static holding torque (N m) and inertia
+                          # (kg m^2, added to the rotor's when the axis uses the brake)
+                          "brake_holding_torque_nm", "brake_inertia_kgm2")
 OPTIONAL_SCREW_COLUMNS = ("ball_centre_diameter_m",)
 
 DEFAULT_MOTORS = "motors.csv"

@@ -56,7 +56,8 @@ SCREW_FIELDS = (
 )
 #: Optional catalogue columns (NaN where a row lacks them).
 OPTIONAL_FIELDS = ("regen_energy_capacity_j", "regen_power_capacity_w", "ball_centre_diameter_m",
-                   "knee_speed_rpm", "torque_at_max_speed_nm")
+                   "knee_speed_rpm", "torque_at_max_speed_nm", "brake_holding_torque_nm",
+                   "brake_inertia_kgm2")
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,52 @@ def motor_travel_m(spec: SizingSpec, c: Candidates) -> np.ndarray:
     """Nut travel per motor revolution, l / R, m (R = ``drive.gear_ratio``; the lead
     without a gear). Every shaft quantity of sizing is at the motor shaft."""
     return c["lead_m"] / spec.drive.gear_ratio
+
+
+def brake_inertia_kgm2(spec: SizingSpec, c: Candidates) -> np.ndarray:
+    """The holding brake's inertia on the rotor, kg m^2: ``drive.brake_inertia_kgm2``,
+    else the motor row's ``brake_inertia_kgm2`` (0 where it has none), when the axis
+    uses a brake (:attr:`SizingSpec.has_brake`); 0 without one."""
+    n = len(c)
+    if not spec.has_brake:
+        return np.zeros(n)
+    if spec.drive.brake_inertia_kgm2 is not None:
+        return np.full(n, spec.drive.brake_inertia_kgm2)
+    return np.nan_to_num(c["brake_inertia_kgm2"], nan=0.0)
+
+
+def motor_inertia_kgm2(spec: SizingSpec, c: Candidates) -> np.ndarray:
+    """The motor's rotating inertia, rotor + brake (:func:`brake_inertia_kgm2`), kg m^2."""
+    return c["rotor_inertia_kgm2"] + brake_inertia_kgm2(spec, c)
+
+
+def brake_hold(spec: SizingSpec, c: Candidates) -> dict[str, np.ndarray]:
+    """The holding brake's check (vectorised): torque needed, holding torque, utilisation.
+
+    T_need = (m_max g sin(i) + F_ext) l / (2 pi eta eta_gear R), the load's pull on the
+    motor shaft counted as if driven (1/eta: more than the back-driving eta, the safe
+    side; no guide friction credited), and the check is ``margins.brake_safety`` x
+    T_need over the holding torque (``drive.brake_holding_torque_nm``, else the motor
+    row's ``brake_holding_torque_nm``). No brake, or no holding torque known: reported,
+    not checked (utilisation 0).
+    """
+    drive, load = spec.drive, spec.load
+    weight = load.mass_max_kg * physics.GRAVITY_M_S2 * abs(math.sin(math.radians(
+        load.incline_deg)))
+    if abs(weight) < 1e-9 * load.mass_max_kg:  # sin(0) and friends: horizontal
+        weight = 0.0
+    need = physics.force_to_torque_nm(weight + load.external_force_n, motor_travel_m(spec, c),
+                                      drive.train_efficiency)
+    n = len(c)
+    if drive.brake_holding_torque_nm is not None:
+        held = np.full(n, drive.brake_holding_torque_nm)
+    else:
+        held = np.asarray(c["brake_holding_torque_nm"], dtype=float)
+    checked = spec.has_brake & ~np.isnan(held)
+    util = np.where(checked, spec.margins.brake_safety * need / np.where(checked, held, 1.0), 0.0)
+    return {"brake_torque_needed_nm": need + np.zeros(n),
+            "brake_holding_torque_nm": np.where(spec.has_brake, held, np.nan),
+            "util_brake_hold": util}
 
 
 def load_inertia_kgm2(spec: SizingSpec, c: Candidates, mass_kg=None) -> np.ndarray:
@@ -198,7 +245,7 @@ def axis_arrays(spec: SizingSpec, c: Candidates, mass_min_kg: float | None = Non
     )
     # The box: the same code as a physical problem file's [axis] (ballscrew_opt.axis).
     box = physics.axis_box(
-        c["rotor_inertia_kgm2"], drive.length_m, c["nominal_diameter_m"], lead,
+        motor_inertia_kgm2(spec, c), drive.length_m, c["nominal_diameter_m"], lead,
         m_lo, m_hi,
         screw_density_kg_m3=drive.screw_density_kg_m3,
         coupling_inertia_kgm2=drive.coupling_inertia_kgm2,
@@ -504,7 +551,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         v_peak = kin["v_peak"]
         v_peak_max = np.maximum(v_peak_max, v_peak)
         speed_sq = speed_sq + kin["speed_sq"]
-        inertia_ratio = np.maximum(inertia_ratio, ax["load_inertia_kgm2"] / c["rotor_inertia_kgm2"])
+        inertia_ratio = np.maximum(inertia_ratio, ax["load_inertia_kgm2"] / motor_inertia_kgm2(
+            spec, c))
 
         # Signed loads of this move (vendor convention): gravity pulls towards -1
         # (down), friction, the external force, viscous guide and preload drag oppose
@@ -642,6 +690,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "regen_power": np.where(np.isnan(cap_p), 0.0, regen_power / np.where(
             np.isnan(cap_p), 1.0, cap_p)),
     }
+    brake = brake_hold(spec, c)
+    util["brake_hold"] = brake["util_brake_hold"]
     util = {name: np.nan_to_num(u, nan=np.inf) for name, u in util.items()}
     out = {
         **{f"util_{k}": v for k, v in util.items()},
@@ -681,6 +731,9 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "inertia_ratio": inertia_ratio,
         # The servo-held dwells' torque (NaN when the cycle has none).
         "hold_torque_nm": hold_torque + zero if hold_torque is not None else np.full(n, np.nan),
+        "brake_torque_needed_nm": brake["brake_torque_needed_nm"],
+        "brake_holding_torque_nm": brake["brake_holding_torque_nm"],
+        "brake_inertia_kgm2": brake_inertia_kgm2(spec, c),
         "cycle_time_s": np.full(n, cycle_s),
         "regen_energy_per_braking_j": regen_event,
         "regen_energy_per_cycle_j": regen_total,

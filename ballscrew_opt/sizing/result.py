@@ -41,6 +41,7 @@ CHECKS = (
     "rated_speed",
     "regen_energy",
     "regen_power",
+    "brake_hold",
 )
 CHECK_DESCRIPTIONS = {
     "move_time": "worst-case robust move time / required move time",
@@ -59,6 +60,7 @@ CHECK_DESCRIPTIONS = {
                    "over the cycle (rms) / motor rated speed",
     "regen_energy": "regenerative energy of one braking move / drive absorption capacity",
     "regen_power": "average regenerative power over the cycle / braking resistor rating",
+    "brake_hold": "brake safety x the load's holding torque / the brake's holding torque",
 }
 #: Speed checks sit at exactly 1 whenever the operating plan cruises at its limit
 #: (the smallest-torque plan uses all the speed it may; under the peak rated-speed

@@ -226,6 +226,7 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
               col["regen_power_w"], col["regen_power_capacity_w"], "W", "average over the cycle",
               "not checked: no resistor rating in the spec or the motor row"
               if math.isnan(col["regen_power_capacity_w"]) else ""),
+        _brake_check(check, spec, col, val, mm, sm),
     ]
     cycle = [
         {"segment": int(p["segment"]), "phase": p["phase"],
@@ -264,6 +265,65 @@ def _hold_inputs(spec, col, val, sm) -> list[dict]:
         _spec_input(spec, "margins.hold_rule", "hold rule", ""),
         _derived("T_s servo hold torque", "N m", col["hold_torque_nm"]),
     ]
+
+
+#: The notes a vertical axis's brake row carries (issue 20 item 3).
+BRAKE_TIMING_NOTE = (
+    "brake timing: the holding brake engages and releases with a delay (tens of ms, the "
+    "motor's datasheet): at stop, apply the brake while the servo still holds and switch "
+    "the servo off only after the brake has engaged (a 50-100 ms delay is usual); at start, "
+    "enable the servo and hold position before releasing the brake (Yaskawa lists brake "
+    "timing for vertical ball screws, Sigma-V SGMMV manual, 11.2.4)")
+SAFETY_NUT_NOTE = (
+    "vertical axis: consider a safety nut (a catch nut that holds the load if the balls "
+    "of the nut fail or the nut wears out); the brake holds the load only through the "
+    "screw and nut")
+
+
+def _brake_check(check, spec, col, val, mm, sm) -> dict:
+    """The holding brake's row: the load's holding torque with the safety factor over the
+    brake's holding torque; notes on brake timing and the safety nut (vertical axes)."""
+    drive, load = spec.drive, spec.load
+    vertical = load.orientation == "vertical"
+    held = col["brake_holding_torque_nm"]
+    if drive.brake_holding_torque_nm is not None:
+        held_input = _spec_input(spec, "drive.brake_holding_torque_nm", "T_brake holding",
+                                 "N m")
+    else:
+        held_input = _derived("T_brake holding", "N m", held,
+                              f"catalogue motor {mm} `brake_holding_torque_nm`")
+    inputs = [
+        _spec_input(spec, "load.mass_max_kg", "m held mass", "kg"),
+        _derived("m g (vertical)", "N", load.mass_max_kg * physics.GRAVITY_M_S2 if vertical
+                 else 0.0),
+        _spec_input(spec, "load.external_force_n", "F_ext", "N"),
+        _cat("screw", sm, "lead_m", "l lead", "m", val["lead_m"]),
+        _spec_input(spec, "drive.efficiency", "eta", ""),
+        _spec_input(spec, "drive.gear_ratio", "R gear ratio", ""),
+        _spec_input(spec, "drive.gear_efficiency", "eta_gear", ""),
+        _derived("T_need = (m g + F_ext) l / (2 pi eta eta_gear R)", "N m",
+                 col["brake_torque_needed_nm"]),
+        _spec_input(spec, "margins.brake_safety", "brake safety", ""),
+        held_input,
+        _derived("J_brake added to the rotor", "kg m^2", col["brake_inertia_kgm2"],
+                 "spec drive.brake_inertia_kgm2" if drive.brake_inertia_kgm2 is not None
+                 else f"catalogue motor {mm} `brake_inertia_kgm2` (0 if none)"),
+    ]
+    if not spec.has_brake:
+        why = "not checked: the axis has no brake (no hold = \"brake\" dwell, no " \
+              "drive.brake_holding_torque_nm)"
+    elif math.isnan(held):
+        why = "not checked: no holding torque in the spec or the motor row"
+    else:
+        why = ""
+    notes = [n for n in (why, BRAKE_TIMING_NOTE if vertical else "",
+                         SAFETY_NUT_NOTE if vertical else "") if n]
+    return check("brake_hold", "brake safety x the load's holding torque at the motor over "
+                 "the brake's holding torque", inputs,
+                 spec.margins.brake_safety * col["brake_torque_needed_nm"], held, "N m",
+                 "1/eta as when driven (more than the back-driving eta: safe side), no "
+                 "guide friction credited; service factor 1.5 usual for ball screws (1.5-3, "
+                 "Machine Design 'Hold It Steady', 2007)", "; ".join(notes))
 
 
 def _gear_inputs(spec, n_motor: float, n_screw: float) -> list[dict]:

@@ -345,6 +345,14 @@ class SizingDrive:
         A motor (a screw) already chosen: only the catalogue's row of this model
         takes part (checked, ranked and written like any candidate). None: every
         one.
+    brake_holding_torque_nm : float, N m, > 0, optional
+        The motor's holding brake: its static holding (friction) torque. Default: the
+        motor row's ``brake_holding_torque_nm``. Giving it says the axis has a brake
+        (as does a ``[[cycle]]`` dwell with ``hold = "brake"``); the brake check
+        then compares it with ``margins.brake_safety`` x the load's holding torque.
+    brake_inertia_kgm2 : float, kg m^2, >= 0, optional
+        The brake's inertia, added to the rotor's when the axis has a brake. Default:
+        the motor row's ``brake_inertia_kgm2`` (0 where it has none).
     gear_ratio : float, > 0, default 1
         A gear stage (belt or gearbox) between motor and screw: motor turns per
         screw turn R (2 for a 1:2 reduction, Yaskawa's "1/R = 1/2"). The motor
@@ -388,6 +396,8 @@ class SizingDrive:
     disturbance_torque_nm: float = 0.0
     max_linear_speed_m_s: float = math.inf
     lead_m: float | None = None
+    brake_holding_torque_nm: float | None = None
+    brake_inertia_kgm2: float | None = None
     gear_ratio: float = 1.0
     gear_inertia_kgm2: float = 0.0
     gear_efficiency: float = 1.0
@@ -441,6 +451,10 @@ class SizingDrive:
             if not 0 < value <= 1:
                 raise SpecError(f"{_key(s, name)} ({value!r}) must be in (0, 1]")
         _positive(self, "gear_ratio")
+        if self.brake_holding_torque_nm is not None:
+            _positive(self, "brake_holding_torque_nm")
+        if self.brake_inertia_kgm2 is not None:
+            _positive(self, "brake_inertia_kgm2", allow_zero=True)
         _positive(self, "gear_inertia_kgm2", allow_zero=True)
         _positive(
             self, "preload_n", "coupling_inertia_kgm2", "motor_damping_min_nms_rad",
@@ -530,6 +544,10 @@ class SizingMargins:
         (``velocity_limit_rad_s``) and the check is n_peak / n_rated; ``rms``: the
         RMS speed over the cycle over the rated speed (the rule before issue 20);
         a peak above the rated speed then passes with a warning that names it.
+    brake_safety : float >= 1, default 1.5
+        The holding brake's holding torque must be >= this x the load's holding
+        torque (the service factor of 1.5 usual for ball screws, 1.5-3 by duty: Machine
+        Design, "Mechatronics Q&A: Hold It Steady", 2007).
     """
 
     SECTION: ClassVar[str] = "margins"
@@ -545,6 +563,7 @@ class SizingMargins:
     torque_speed: str = "curve"
     rated_speed_rule: str = "peak"
     hold_rule: str = "conservative"
+    brake_safety: float = 1.5
 
     def __post_init__(self) -> None:
         s = self.SECTION
@@ -561,7 +580,7 @@ class SizingMargins:
             raise SpecError(
                 f"{_key(s, 'feedback_fraction')} ({self.feedback_fraction!r}) must be in [0, 1)"
             )
-        for name in ("rms_torque_safety", "load_factor_fw", "static_safety_fs"):
+        for name in ("rms_torque_safety", "load_factor_fw", "static_safety_fs", "brake_safety"):
             value = getattr(self, name)
             if value < 1:
                 raise SpecError(f"{_key(s, name)} ({value!r}) must be >= 1")
@@ -619,6 +638,13 @@ class SizingSpec:
         if mv.dwell_s > 0:
             out.append(CycleSegment("dwell", mv.dwell_s))
         return tuple(out)
+
+    @property
+    def has_brake(self) -> bool:
+        """The axis has a holding brake: a ``hold = "brake"`` dwell or
+        ``drive.brake_holding_torque_nm`` given."""
+        return self.drive.brake_holding_torque_nm is not None or any(
+            not seg.is_move and seg.hold == "brake" for seg in self.segments())
 
     def with_objective(self, objective: str) -> SizingSpec:
         """The same spec ranked by another objective (recorded as an option)."""
