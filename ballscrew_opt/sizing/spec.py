@@ -327,6 +327,7 @@ class SizingDrive:
     preload_n : float, N, >= 0
         Nut preload F_a0 (drag torque and life).
     coupling_inertia_kgm2 : float, kg m^2, >= 0
+        The coupling on the screw shaft (reflected with 1 / R^2 through a gear stage).
     inertia_tolerance : float in [0, 1)
         Relative uncertainty of the rotating inertia J_M + J_screw + J_coupling.
     motor_damping_min_nms_rad ... screw_damping_max_nms_rad : float, N m s/rad
@@ -344,6 +345,27 @@ class SizingDrive:
         A motor (a screw) already chosen: only the catalogue's row of this model
         takes part (checked, ranked and written like any candidate). None: every
         one.
+    brake_holding_torque_nm : float, N m, > 0, optional
+        The motor's holding brake: its static holding (friction) torque. Default: the
+        motor row's ``brake_holding_torque_nm``. Giving it says the axis has a brake
+        (as does a ``[[cycle]]`` dwell with ``hold = "brake"``); the brake check
+        then compares it with ``margins.brake_safety`` x the load's holding torque.
+    brake_inertia_kgm2 : float, kg m^2, >= 0, optional
+        The brake's inertia, added to the rotor's when the axis has a brake. Default:
+        the motor row's ``brake_inertia_kgm2`` (0 where it has none).
+    gear_ratio : float, > 0, default 1
+        A gear stage (belt or gearbox) between motor and screw: motor turns per
+        screw turn R (2 for a 1:2 reduction, Yaskawa's "1/R = 1/2"). The motor
+        turns R times the screw; loads reflect to the motor with 1 / R (torques) and
+        1 / R^2 (inertia, damping). Screw-side checks (DN, critical speed) run at
+        the screw speed, motor-side checks at the motor speed.
+    gear_inertia_kgm2 : float, kg m^2, >= 0, default 0
+        The gear stage's inertia at the motor shaft (its input and output sides
+        reflected there, as vendors list it). ``coupling_inertia_kgm2`` is on the
+        screw shaft (reflected with 1 / R^2).
+    gear_efficiency : float in (0, 1], default 1
+        The gear stage's efficiency: force torques at the motor are F l / (2 pi
+        eta eta_gear R).
     encoder_counts_per_rev : float, whole number > 0, default 131072 (17 bit)
         The motor encoder. Sizing does not use it; ``--write-problem`` writes it to
         ``rig.encoder_counts_per_rev``, where it sets the settling band of
@@ -374,6 +396,11 @@ class SizingDrive:
     disturbance_torque_nm: float = 0.0
     max_linear_speed_m_s: float = math.inf
     lead_m: float | None = None
+    brake_holding_torque_nm: float | None = None
+    brake_inertia_kgm2: float | None = None
+    gear_ratio: float = 1.0
+    gear_inertia_kgm2: float = 0.0
+    gear_efficiency: float = 1.0
     encoder_counts_per_rev: float = DEFAULT_ENCODER_COUNTS_PER_REV
     motor_model: str | None = None
     screw_model: str | None = None
@@ -419,8 +446,16 @@ class SizingDrive:
                 f"{_key(s, 'end_fixity')} ({self.end_fixity!r}) must be one of: "
                 + ", ".join(END_FIXITY)
             )
-        if not 0 < self.efficiency <= 1:
-            raise SpecError(f"{_key(s, 'efficiency')} ({self.efficiency!r}) must be in (0, 1]")
+        for name in ("efficiency", "gear_efficiency"):
+            value = getattr(self, name)
+            if not 0 < value <= 1:
+                raise SpecError(f"{_key(s, name)} ({value!r}) must be in (0, 1]")
+        _positive(self, "gear_ratio")
+        if self.brake_holding_torque_nm is not None:
+            _positive(self, "brake_holding_torque_nm")
+        if self.brake_inertia_kgm2 is not None:
+            _positive(self, "brake_inertia_kgm2", allow_zero=True)
+        _positive(self, "gear_inertia_kgm2", allow_zero=True)
         _positive(
             self, "preload_n", "coupling_inertia_kgm2", "motor_damping_min_nms_rad",
             "screw_damping_min_nms_rad", "disturbance_torque_nm", allow_zero=True,
@@ -451,7 +486,11 @@ def _drive_properties(cls):
     def critical_end_fixity(self) -> str:
         return self.critical_speed_fixity or self.end_fixity
 
-    for f in (length_m, buckling_span_m, buckling_end_fixity, critical_span_m,
+    def train_efficiency(self) -> float:
+        """Efficiency from the motor to the nut, eta x eta_gear (force torques)."""
+        return self.efficiency * self.gear_efficiency
+
+    for f in (train_efficiency, length_m, buckling_span_m, buckling_end_fixity, critical_span_m,
               critical_end_fixity):
         setattr(cls, f.__name__, property(f))
     return cls
@@ -505,6 +544,10 @@ class SizingMargins:
         (``velocity_limit_rad_s``) and the check is n_peak / n_rated; ``rms``: the
         RMS speed over the cycle over the rated speed (the rule before issue 20);
         a peak above the rated speed then passes with a warning that names it.
+    brake_safety : float >= 1, default 1.5
+        The holding brake's holding torque must be >= this x the load's holding
+        torque (the service factor of 1.5 usual for ball screws, 1.5-3 by duty: Machine
+        Design, "Mechatronics Q&A: Hold It Steady", 2007).
     """
 
     SECTION: ClassVar[str] = "margins"
@@ -520,6 +563,7 @@ class SizingMargins:
     torque_speed: str = "curve"
     rated_speed_rule: str = "peak"
     hold_rule: str = "conservative"
+    brake_safety: float = 1.5
 
     def __post_init__(self) -> None:
         s = self.SECTION
@@ -536,7 +580,7 @@ class SizingMargins:
             raise SpecError(
                 f"{_key(s, 'feedback_fraction')} ({self.feedback_fraction!r}) must be in [0, 1)"
             )
-        for name in ("rms_torque_safety", "load_factor_fw", "static_safety_fs"):
+        for name in ("rms_torque_safety", "load_factor_fw", "static_safety_fs", "brake_safety"):
             value = getattr(self, name)
             if value < 1:
                 raise SpecError(f"{_key(s, name)} ({value!r}) must be >= 1")
@@ -594,6 +638,13 @@ class SizingSpec:
         if mv.dwell_s > 0:
             out.append(CycleSegment("dwell", mv.dwell_s))
         return tuple(out)
+
+    @property
+    def has_brake(self) -> bool:
+        """The axis has a holding brake: a ``hold = "brake"`` dwell or
+        ``drive.brake_holding_torque_nm`` given."""
+        return self.drive.brake_holding_torque_nm is not None or any(
+            not seg.is_move and seg.hold == "brake" for seg in self.segments())
 
     def with_objective(self, objective: str) -> SizingSpec:
         """The same spec ranked by another objective (recorded as an option)."""
