@@ -376,6 +376,12 @@ REFINE_STEPS = (0.5, 0.25, 0.125)
 KEEP = 3
 #: Rounds at one step while the best setting still improves.
 MAX_ROUNDS_PER_STEP = 2
+#: When no searched setting is admissible, the plan margin of the best ones is doubled
+#: (and the search refined around them) up to this many times: a box whose requests
+#: exceed the limits at every margin of the coarse grid (a written vertical lift with
+#: dry friction asked 1.689 N m of 1.67 at a margin of 0.225 N m, and settles within the
+#: limits at 0.35 N m) needs more margin than the grid's 4 % of the input range.
+MARGIN_DOUBLINGS = 3
 #: Best search settings simulated again exactly as ``bsopt simulate`` runs them.
 VERIFY = 3
 #: Horizon: the default of ``bsopt simulate``, longer if the plan needs it.
@@ -743,14 +749,23 @@ def tune(
             "controller samples too slowly for the move")
     # at most: the coarse grid, 16 neighbours of `keep` settings per round, the verification
     estimate[0] = n_coarse + len(refine_steps) * MAX_ROUNDS_PER_STEP * keep * 16 + verify + 1
+    def refine() -> None:
+        for step in refine_steps:
+            for _ in range(MAX_ROUNDS_PER_STEP):
+                before = ranked()[0].key()
+                centres = ranked()[:keep]
+                evaluate([n for c in centres for n in _neighbours(points[c.setting], step)])
+                if ranked()[0].key() >= before:
+                    break
+
     evaluate(coarse)
-    for step in refine_steps:
-        for _ in range(MAX_ROUNDS_PER_STEP):
-            before = ranked()[0].key()
-            centres = ranked()[:keep]
-            evaluate([n for c in centres for n in _neighbours(points[c.setting], step)])
-            if ranked()[0].key() >= before:
-                break
+    refine()
+    for _ in range(MARGIN_DOUBLINGS):  # nothing admissible: more plan margin, then refine
+        if ranked()[0].admissible:
+            break
+        centres = [points[c.setting] for c in ranked()[:keep]]
+        evaluate([(p[0] + 1.0,) + tuple(p[1:]) for p in centres])
+        refine()
 
     # Verify: the best search settings and the baseline, exactly as `bsopt simulate` runs them.
     finalists = [s for s in ranked() if math.isfinite(s.plan_t_f_s)][:verify]
