@@ -67,7 +67,9 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         "drive.screw_model",
                         # issue 20: the rated-speed rule (peak, the vendors') and
                         # the hold rule (conservative: no friction credited)
-                        "margins.rated_speed_rule", "margins.hold_rule"}
+                        "margins.rated_speed_rule", "margins.hold_rule",
+                        # issue 20 item 5: the support bearing (none: not checked)
+                        "drive.support_bearing_rating_n"}
     by_key = {a["key"]: a for a in assumptions(spec)}
     assert by_key["drive.inertia_tolerance"] == {
         "key": "drive.inertia_tolerance", "value": 0.2, "unit": "", "source": "spec"}

@@ -485,3 +485,78 @@ def test_brake_keys_are_checked():
         data = {**TOY_SPEC, section: {**TOY_SPEC[section], key: value}}
         with pytest.raises(SpecError, match=rf"^`{section}.{key}` \({value!r}\) {rule}$"):
             sizing_spec_from_dict(data)
+
+
+# --- the fixed-side support bearing's life (issue 20 item 5) -----------------------------
+def test_support_bearing_life_by_hand(toy):
+    # big + S10 of test_hand_checked_candidate_big_s10: |F| = 10 a_req l/2pi = 32.31 N on
+    # the 4 ramps of the cycle (forward and back), 0 while cruising. The fixed-side
+    # bearing takes both directions, so F_m = F (4 rev_ramp / (2 rev_total))^(1/3), twice
+    # the nut groove's cube (2^(1/3) = 1.26 times its F_m): 32.30 (4 x 8.229 / 40)^(1/3)
+    # = 30.27 N. With C_a = 2000 N and f_w = 1: L10 = (2000 / F_m)^3 1e6 rev over the
+    # cycle's 2 x 20 = 40 screw turns in 2 x 0.5 s = 1.0 s: L_h = L10 / 40 x 1.0 / 3600
+    # = 2.002e6 h.
+    from ballscrew_opt.sizing.evaluate import _evaluate_block
+
+    spec, motors, screws, result = toy
+    i = _index(result, "big + S10")
+    v = 4375.0 * 2 * math.pi / 60  # the DN limit binds (see the test above)
+    r = 0.2 / 0.01 * 2 * math.pi
+    a_req = v / (0.5 - r / v)
+    force = 10 * a_req * 0.01 / (2 * math.pi)
+    rev_ramp = v**2 / (2 * a_req) / (2 * math.pi)
+    rev_total = r / (2 * math.pi)  # 20 screw turns per stroke
+    fm = force * (4 * rev_ramp / (2 * rev_total)) ** (1 / 3)
+    assert fm == pytest.approx(30.27, abs=0.005)
+    c = result.columns
+    assert c["support_bearing_mean_load_n"][i] == pytest.approx(fm, rel=1e-9)
+    assert c["support_bearing_mean_load_n"][i] == pytest.approx(
+        2 ** (1 / 3) * c["mean_axial_load_n"][i], rel=1e-9)
+    # not given: reported, not checked
+    assert np.isnan(c["support_bearing_life_h"][i])
+    assert c["util_support_bearing_life"][i] == 0.0
+    given = sizing_spec_from_dict({**TOY_SPEC, "drive": {**TOY_SPEC["drive"],
+                                                         "support_bearing_rating_n": 2000.0}})
+    col = _evaluate_block(given, result.candidates.take(np.array([i])))
+    cycle_s = 1.0
+    life_h = (2000.0 / fm) ** 3 * 1e6 / (2 * rev_total) * cycle_s / 3600.0
+    assert col["support_bearing_life_h"][0] == pytest.approx(life_h, rel=1e-9)
+    assert life_h == pytest.approx(2.0025e6, rel=1e-4)
+    assert col["util_support_bearing_life"][0] == pytest.approx(20000.0 / life_h, rel=1e-9)
+    # a weak bearing fails on its own: C_a = 100 N gives (100 / 30.27)^3 1e6 / 40 / 3600
+    # = 250.3 h of the 20 000 h required: utilisation 79.9
+    weak = sizing_spec_from_dict({**TOY_SPEC, "drive": {**TOY_SPEC["drive"],
+                                                        "support_bearing_rating_n": 100.0}})
+    col = _evaluate_block(weak, result.candidates.take(np.array([i])))
+    assert col["support_bearing_life_h"][0] == pytest.approx(
+        (100.0 / fm) ** 3 * 1e6 / 40 / 3600, rel=1e-9)
+    assert col["util_support_bearing_life"][0] == pytest.approx(79.90, abs=0.005)
+
+
+def test_support_bearing_rating_from_the_screw_row_and_key_checked():
+    from ballscrew_opt.errors import SpecError
+    from ballscrew_opt.sizing.evaluate import _evaluate_block
+
+    screws = catalogue_from_text(
+        SCREWS_CSV.replace("ball_centre_diameter_m,source",
+                           "ball_centre_diameter_m,support_bearing_rating_n,source")
+        .replace("0.016,hand-made test row\nS5", "0.016,3000,hand-made test row\nS5")
+        .replace("0.016,hand-made test row\n", "0.016,,hand-made test row\n"), "screws.csv")
+    cands = candidate_grid(catalogue_from_text(MOTORS_CSV, "motors.csv"), screws)
+    spec = sizing_spec_from_dict(TOY_SPEC)
+    col = _evaluate_block(spec, cands)
+    s10 = cands.screw_index == 0
+    np.testing.assert_array_equal(col["support_bearing_rating_n"][s10], 3000.0)
+    assert np.all(np.isnan(col["support_bearing_rating_n"][~s10]))
+    life = (3000.0 / col["support_bearing_mean_load_n"][s10]) ** 3 * 1e6 \
+        / col["screw_revolutions_per_cycle"][s10] * col["cycle_time_s"][s10] / 3600.0
+    np.testing.assert_allclose(col["support_bearing_life_h"][s10], life, rtol=1e-12)
+    np.testing.assert_array_equal(col["util_support_bearing_life"][~s10], 0.0)
+    # the key overrides the row
+    keyed = sizing_spec_from_dict({**TOY_SPEC, "drive": {**TOY_SPEC["drive"],
+                                                         "support_bearing_rating_n": 1500.0}})
+    np.testing.assert_array_equal(_evaluate_block(keyed, cands)["support_bearing_rating_n"],
+                                  1500.0)
+    with pytest.raises(SpecError, match=r"^`drive.support_bearing_rating_n` \(0.0\) must be > 0$"):
+        sizing_spec_from_dict({**TOY_SPEC, "drive": {**TOY_SPEC["drive"],
+                                                     "support_bearing_rating_n": 0.0}})

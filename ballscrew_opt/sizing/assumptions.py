@@ -55,6 +55,7 @@ UNITS: dict[str, str] = {
     "drive.lead_m": "m",
     "drive.brake_holding_torque_nm": "N m",
     "drive.brake_inertia_kgm2": "kg m^2",
+    "drive.support_bearing_rating_n": "N",
     "drive.gear_ratio": "",
     "drive.gear_inertia_kgm2": "kg m^2",
     "drive.gear_efficiency": "",

@@ -50,7 +50,10 @@ OPTIONAL_MOTOR_COLUMNS = ("regen_energy_capacity_j", "regen_power_capacity_w",
                           # a holding brake: its static holding torque (N m) and inertia
                           # (kg m^2, added to the rotor's when the axis uses the brake)
                           "brake_holding_torque_nm", "brake_inertia_kgm2")
-OPTIONAL_SCREW_COLUMNS = ("ball_centre_diameter_m",)
+#: Screw: also the basic dynamic axial load rating C_a (N) of the fixed-side support
+#: bearing that suits the screw's journal (its life check; ``drive.support_bearing_rating_n``
+#: overrides it).
+OPTIONAL_SCREW_COLUMNS = ("ball_centre_diameter_m", "support_bearing_rating_n")
 
 DEFAULT_MOTORS = "motors.csv"
 #: Largest catalogue file read, bytes (16 MiB, about 100,000 rows; the shipped ones are ~10 KiB).

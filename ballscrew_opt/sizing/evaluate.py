@@ -17,7 +17,8 @@ g in [1 - tol, 1 + tol]) and the box from :mod:`ballscrew_opt.sizing.physics`:
 
 Checks (utilisation = demand / allowance, pass when <= 1): move_time,
 peak_torque, rms_torque, motor_speed, critical_speed, dn_value, linear_speed,
-buckling, static_load, life, inertia_ratio (the vendors' load-to-motor ratio:
+buckling, static_load, life, support_bearing_life (:func:`support_bearing_life`),
+inertia_ratio (the vendors' load-to-motor ratio:
 screw + coupling + max load mass reflected, over the rotor; see
 :func:`load_inertia_kgm2`). No Python loop runs per candidate.
 """
@@ -57,7 +58,7 @@ SCREW_FIELDS = (
 #: Optional catalogue columns (NaN where a row lacks them).
 OPTIONAL_FIELDS = ("regen_energy_capacity_j", "regen_power_capacity_w", "ball_centre_diameter_m",
                    "knee_speed_rpm", "torque_at_max_speed_nm", "brake_holding_torque_nm",
-                   "brake_inertia_kgm2")
+                   "brake_inertia_kgm2", "support_bearing_rating_n")
 
 
 @dataclass(frozen=True)
@@ -166,6 +167,55 @@ def brake_hold(spec: SizingSpec, c: Candidates) -> dict[str, np.ndarray]:
     return {"brake_torque_needed_nm": need + np.zeros(n),
             "brake_holding_torque_nm": np.where(spec.has_brake, held, np.nan),
             "util_brake_hold": util}
+
+
+def support_bearing_life(spec: SizingSpec, c: Candidates, forces_n: np.ndarray,
+                         revolutions: np.ndarray, screw_revs_per_cycle: np.ndarray,
+                         cycle_s: float) -> dict[str, np.ndarray]:
+    """The fixed-side support bearing's rated life (vectorised), reported or checked.
+
+    The bearing set on the fixed side takes the screw's thrust in both directions, so
+    its mean load is the cubic mean of |F_a| over every phase of the cycle,
+    F_m = (sum |F_i|^3 n_i / sum n_i)^(1/3) (:func:`physics.mean_axial_load_n`, no
+    direction split, no nut preload: that stays inside the nut), and its rated life is
+    L10 = (C_a / (f_w F_m))^3 x 10^6 rev (:func:`physics.l10_life_rev`: ball bearings,
+    exponent 3, the nut's formula; ISO 281 / NSK "Rolling Bearings" life of a thrust
+    ball bearing), in hours over the screw's turns per cycle as the nut's life.
+
+    Parameters
+    ----------
+    spec : SizingSpec
+    c : Candidates, n of them
+    forces_n, revolutions : ndarray, shape (n, phases)
+        Signed axial load (N) and revolutions of every move phase.
+    screw_revs_per_cycle : ndarray, shape (n,)
+        Screw turns per cycle.
+    cycle_s : float
+        Cycle time, s.
+
+    Returns
+    -------
+    dict of ndarray, shape (n,)
+        ``support_bearing_rating_n`` (``drive.support_bearing_rating_n``, else the screw
+        row's column; NaN: not known), ``support_bearing_mean_load_n`` (N),
+        ``support_bearing_life_h`` (h; NaN without a rating) and
+        ``util_support_bearing_life`` (``margins.life_required_h`` / L_h; 0, not
+        checked, without a rating).
+    """
+    n = len(c)
+    if spec.drive.support_bearing_rating_n is not None:
+        rating = np.full(n, spec.drive.support_bearing_rating_n)
+    else:
+        rating = np.asarray(c["support_bearing_rating_n"], dtype=float)
+    known = ~np.isnan(rating)
+    f_mean = physics.mean_axial_load_n(forces_n, revolutions)
+    life_rev = physics.l10_life_rev(np.where(known, rating, 1.0), f_mean,
+                                    spec.margins.load_factor_fw)
+    life_h = np.where(known, life_rev / screw_revs_per_cycle * cycle_s / SECONDS_PER_HOUR,
+                      np.nan)
+    util = np.where(known, spec.margins.life_required_h / np.where(known, life_h, 1.0), 0.0)
+    return {"support_bearing_rating_n": rating, "support_bearing_mean_load_n": f_mean,
+            "support_bearing_life_h": life_h, "util_support_bearing_life": util}
 
 
 def load_inertia_kgm2(spec: SizingSpec, c: Candidates, mass_kg=None) -> np.ndarray:
@@ -692,6 +742,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
     }
     brake = brake_hold(spec, c)
     util["brake_hold"] = brake["util_brake_hold"]
+    bearing = support_bearing_life(spec, c, forces_a, revs_a, revs_per_cycle, cycle_s)
+    util["support_bearing_life"] = bearing.pop("util_support_bearing_life")
     util = {name: np.nan_to_num(u, nan=np.inf) for name, u in util.items()}
     out = {
         **{f"util_{k}": v for k, v in util.items()},
@@ -728,6 +780,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "mean_axial_load_back_n": f_mean_back,
         "buckling_load_n": buckling,
         "life_h": life_h,
+        "screw_revolutions_per_cycle": revs_per_cycle,
+        **bearing,
         "inertia_ratio": inertia_ratio,
         # The servo-held dwells' torque (NaN when the cycle has none).
         "hold_torque_nm": hold_torque + zero if hold_torque is not None else np.full(n, np.nan),

@@ -37,6 +37,7 @@ CHECKS = (
     "buckling",
     "static_load",
     "life",
+    "support_bearing_life",
     "inertia_ratio",
     "rated_speed",
     "regen_energy",
@@ -54,6 +55,8 @@ CHECK_DESCRIPTIONS = {
     "buckling": "peak axial load / (safety x Euler buckling load)",
     "static_load": "static safety x peak axial load / static load rating C0a",
     "life": "required life / L10 life",
+    "support_bearing_life": "required life / L10 life of the fixed-side support bearing "
+                            "(not checked without its rating)",
     "inertia_ratio": "load-to-motor inertia ratio (screw + coupling + max load mass reflected, "
                      "no rotor, no inertia tolerance) / guideline",
     "rated_speed": "peak speed (margins.rated_speed_rule = peak, Yaskawa/THK) or RMS speed "

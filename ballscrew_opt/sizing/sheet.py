@@ -191,12 +191,15 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
                _spec_input(spec, "margins.load_factor_fw", "f_w", ""),
                _derived("F_m forward groove", "N", col["mean_axial_load_forward_n"]),
                _derived("F_m back groove", "N", col["mean_axial_load_back_n"]),
-               _spec_input(spec, "drive.preload_n", "preload F_a0", "N")],
+               _spec_input(spec, "drive.preload_n", "preload F_a0", "N"),
+               _derived("rev per cycle (screw turns)", "rev", col["screw_revolutions_per_cycle"]),
+               _derived("t_cycle", "s", col["cycle_time_s"])],
               col["life_h"], m.life_required_h, "h",
               "preloaded nut: F = F_a0 (1 + F_a/(2^1.5 F_a0))^1.5 (THK, NSK)"
               if drive.preload_n > 0 else
               "no preload: each direction's loads alone, the others as zero (THK)",
               "utilisation = required / calculated (the result must be >= the limit)"),
+        _support_bearing_check(check, spec, col, sm),
         check("inertia_ratio", "(J_gear + (J_screw + J_coupling) / R^2 + m_max (l/(2pi R))^2) / "
               "J_M over the guideline, at the motor shaft",
               [_spec_input(spec, "drive.gear_ratio", "R gear ratio", ""),
@@ -324,6 +327,36 @@ def _brake_check(check, spec, col, val, mm, sm) -> dict:
                  "1/eta as when driven (more than the back-driving eta: safe side), no "
                  "guide friction credited; service factor 1.5 usual for ball screws (1.5-3, "
                  "Machine Design 'Hold It Steady', 2007)", "; ".join(notes))
+
+
+def _support_bearing_check(check, spec, col, sm) -> dict:
+    """The fixed-side support bearing's life row: C_a (spec key or screw row), the mean
+    load of both directions, f_w, the screw turns per cycle; not checked without C_a."""
+    m, drive = spec.margins, spec.drive
+    rating = col["support_bearing_rating_n"]
+    if drive.support_bearing_rating_n is not None:
+        rating_input = _spec_input(spec, "drive.support_bearing_rating_n", "C_a bearing",
+                                   "N")
+    else:
+        rating_input = _derived("C_a bearing", "N", rating,
+                                f"catalogue screw {sm} `support_bearing_rating_n`")
+    note = ("not checked: no drive.support_bearing_rating_n and no support_bearing_rating_n "
+            "in the screw row" if math.isnan(rating) else "")
+    return check("support_bearing_life", "L_h = (C_a/(f_w F_m))^3 1e6 rev / (rev per cycle) x "
+                 "t_cycle; F_m = (sum |F|^3 n / sum n)^(1/3) over every phase, both directions",
+                 [rating_input,
+                  _spec_input(spec, "margins.load_factor_fw", "f_w", ""),
+                  _derived("F_m both directions", "N", col["support_bearing_mean_load_n"]),
+                  _derived("rev per cycle (screw turns)", "rev",
+                           col["screw_revolutions_per_cycle"]),
+                  _derived("t_cycle", "s", col["cycle_time_s"])],
+                 col["support_bearing_life_h"],
+                 math.nan if math.isnan(rating) else m.life_required_h, "h",
+                 "the fixed-side bearing set carries the thrust of both directions; ball "
+                 "bearing L10 exponent 3 (ISO 281); the nut's preload stays in the nut, the "
+                 "bearing's own preload is not added",
+                 "; ".join(x for x in (note, "utilisation = required / calculated (the result "
+                                        "must be >= the limit)") if x))
 
 
 def _gear_inputs(spec, n_motor: float, n_screw: float) -> list[dict]:

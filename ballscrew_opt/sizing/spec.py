@@ -353,6 +353,11 @@ class SizingDrive:
     brake_inertia_kgm2 : float, kg m^2, >= 0, optional
         The brake's inertia, added to the rotor's when the axis has a brake. Default:
         the motor row's ``brake_inertia_kgm2`` (0 where it has none).
+    support_bearing_rating_n : float, N, > 0, optional
+        Basic dynamic axial load rating C_a of the fixed-side support bearing (the set
+        that takes the screw's thrust in both directions, e.g. an angular-contact pair).
+        Default: the screw row's ``support_bearing_rating_n``; neither: the bearing's
+        life is reported as not checked.
     gear_ratio : float, > 0, default 1
         A gear stage (belt or gearbox) between motor and screw: motor turns per
         screw turn R (2 for a 1:2 reduction, Yaskawa's "1/R = 1/2"). The motor
@@ -398,6 +403,7 @@ class SizingDrive:
     lead_m: float | None = None
     brake_holding_torque_nm: float | None = None
     brake_inertia_kgm2: float | None = None
+    support_bearing_rating_n: float | None = None
     gear_ratio: float = 1.0
     gear_inertia_kgm2: float = 0.0
     gear_efficiency: float = 1.0
@@ -456,6 +462,8 @@ class SizingDrive:
         if self.brake_inertia_kgm2 is not None:
             _positive(self, "brake_inertia_kgm2", allow_zero=True)
         _positive(self, "gear_inertia_kgm2", allow_zero=True)
+        if self.support_bearing_rating_n is not None:
+            _positive(self, "support_bearing_rating_n")
         _positive(
             self, "preload_n", "coupling_inertia_kgm2", "motor_damping_min_nms_rad",
             "screw_damping_min_nms_rad", "disturbance_torque_nm", allow_zero=True,
