@@ -560,3 +560,36 @@ def test_support_bearing_rating_from_the_screw_row_and_key_checked():
     with pytest.raises(SpecError, match=r"^`drive.support_bearing_rating_n` \(0.0\) must be > 0$"):
         sizing_spec_from_dict({**TOY_SPEC, "drive": {**TOY_SPEC["drive"],
                                                      "support_bearing_rating_n": 0.0}})
+
+
+# --- the shaft's tensile/compressive yield check (issue 20 item 5, THK A15 eq 6) ----------
+def test_shaft_yield_check_by_hand(toy):
+    # big + S10: d_r = 13 mm, P = 147e6 pi 0.013^2 / 4 = 19 512 N; the largest axial load
+    # is the ramps' 32.30 N (test above): utilisation 32.30 / 19 512 = 1.656e-3.
+    _, _, _, result = toy
+    i = _index(result, "big + S10")
+    c = result.columns
+    p_n = 147e6 * math.pi * 0.013**2 / 4
+    assert p_n == pytest.approx(19512.0, abs=1.0)
+    assert c["shaft_yield_load_n"][i] == pytest.approx(p_n, rel=1e-12)
+    assert c["util_shaft_yield"][i] == pytest.approx(c["max_axial_load_n"][i] / p_n, rel=1e-12)
+    assert c["util_shaft_yield"][i] == pytest.approx(32.30 / 19512.0, rel=2e-4)
+
+
+def test_shaft_yield_fails_a_thin_shaft():
+    # A 2 mm root (stand-in, not a real screw) holds 147e6 pi 0.002^2 / 4 = 461.8 N; a
+    # 1000 N external force on the toy axis pushes more than that on every phase.
+    from ballscrew_opt.sizing.evaluate import _evaluate_block
+
+    screws = catalogue_from_text(SCREWS_CSV.replace("0.016,0.013,0.010", "0.016,0.002,0.010"),
+                                 "screws.csv")
+    cands = candidate_grid(catalogue_from_text(MOTORS_CSV, "motors.csv"), screws)
+    spec = sizing_spec_from_dict({**TOY_SPEC, "load": {**TOY_SPEC["load"],
+                                                       "external_force_n": 1000.0}})
+    col = _evaluate_block(spec, cands)
+    thin = cands.screw_index == 0
+    np.testing.assert_allclose(col["shaft_yield_load_n"][thin], 461.81, rtol=1e-4)
+    assert np.all(col["max_axial_load_n"][thin] >= 1000.0)
+    assert np.all(col["util_shaft_yield"][thin] > 2.16)
+    np.testing.assert_allclose(col["util_shaft_yield"], col["max_axial_load_n"]
+                               / col["shaft_yield_load_n"], rtol=1e-12)

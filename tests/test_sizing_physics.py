@@ -74,6 +74,25 @@ def test_buckling_worked_number():
     )
 
 
+def test_permissible_tensile_load_thk_eq_6_by_hand():
+    # THK A15 eq (6): P = sigma A, sigma = 147 MPa, A = pi d_r^2 / 4 (the root section).
+    # d_r = 12.5 mm: A = pi 12.5^2 / 4 = 122.72 mm^2, P = 147 x 122.72 = 18 040 N.
+    assert physics.shaft_root_area_m2(0.0125) == pytest.approx(122.718e-6, rel=1e-5)
+    assert physics.permissible_tensile_load_n(0.0125) == pytest.approx(18040.0, abs=1.0)
+    # THK prints the same as P = 116 d_r^2 (d_r in mm): 116 x 12.5^2 = 18 125 N, its
+    # coefficient 147 pi / 4 = 115.45 rounded up (+0.47 %).
+    assert physics.permissible_tensile_load_n(0.0125) / 0.0125e3**2 == pytest.approx(
+        115.45, abs=0.005)
+    thk = 116.0 * 12.5**2
+    assert physics.permissible_tensile_load_n(0.0125) == pytest.approx(thk, rel=0.0048)
+    # vectorised, quadratic in d_r; another stress scales it
+    d = np.array([0.0096, 0.0125, 0.0264])
+    np.testing.assert_allclose(physics.permissible_tensile_load_n(d),
+                               147e6 * math.pi * d**2 / 4, rtol=1e-14)
+    assert physics.permissible_tensile_load_n(0.01, 100e6) == pytest.approx(
+        100e6 * math.pi * 1e-4 / 4, rel=1e-14)
+
+
 def test_screw_inertia_matches_thk_per_length_table():
     # THK A15 dimensional tables list the screw shaft's inertial moment per mm; for a
     # 20 mm shaft 1.23e-3 kg cm^2/mm (as recalled): 1 m of it is 1.23 kg cm^2 =

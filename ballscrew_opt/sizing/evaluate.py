@@ -17,8 +17,8 @@ g in [1 - tol, 1 + tol]) and the box from :mod:`ballscrew_opt.sizing.physics`:
 
 Checks (utilisation = demand / allowance, pass when <= 1): move_time,
 peak_torque, rms_torque, motor_speed, critical_speed, dn_value, linear_speed,
-buckling, static_load, life, support_bearing_life (:func:`support_bearing_life`),
-inertia_ratio (the vendors' load-to-motor ratio:
+buckling, shaft_yield (THK A15 eq 6), static_load, life, support_bearing_life
+(:func:`support_bearing_life`), inertia_ratio (the vendors' load-to-motor ratio:
 screw + coupling + max load mass reflected, over the rotor; see
 :func:`load_inertia_kgm2`). No Python loop runs per candidate.
 """
@@ -708,6 +708,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
     buckling = physics.buckling_load_n(
         c["root_diameter_m"], drive.buckling_span_m, drive.buckling_end_fixity, m.buckling_safety
     )
+    yield_load = physics.permissible_tensile_load_n(c["root_diameter_m"])
     regen_event = np.max(np.stack(regen_by_move, axis=-1), axis=-1)
     regen_power = regen_total / cycle_s
     cap_e = (np.full(n, drive.regen_energy_capacity_j) if drive.regen_energy_capacity_j
@@ -731,6 +732,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "rated_speed": (v_peak_max if m.rated_speed_rule == "peak" else rms_speed)
         / (c["rated_speed_rpm"] * RPM_TO_RAD_S),
         "buckling": f_max / buckling,
+        "shaft_yield": f_max / yield_load,
         "static_load": m.static_safety_fs * f_max / c["static_load_rating_n"],
         "life": m.life_required_h / life_h,
         "inertia_ratio": inertia_ratio / m.inertia_ratio_max,
@@ -779,6 +781,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "mean_axial_load_forward_n": f_mean_fwd,
         "mean_axial_load_back_n": f_mean_back,
         "buckling_load_n": buckling,
+        "shaft_yield_load_n": yield_load,
         "life_h": life_h,
         "screw_revolutions_per_cycle": revs_per_cycle,
         **bearing,

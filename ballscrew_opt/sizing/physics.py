@@ -76,6 +76,26 @@ def buckling_load_n(root_diameter_m, length_m, end_fixity: str, safety=BUCKLING_
     ) ** 2
 
 
+#: Permissible tensile/compressive stress of the screw shaft, Pa (THK A15 eq 6,
+#: "Permissible Tensile Compressive Load": sigma = 147 MPa).
+PERMISSIBLE_SHAFT_STRESS_PA = 147e6
+
+
+def shaft_root_area_m2(root_diameter_m):
+    """Cross-section of the screw shaft at its root (thread minor) diameter, A = pi d_r^2 / 4,
+    m^2 (THK A15 eq 6; the area of the yield check and of the shaft's axial stiffness)."""
+    return math.pi * np.asarray(root_diameter_m, dtype=float) ** 2 / 4.0
+
+
+def permissible_tensile_load_n(root_diameter_m, stress_pa=PERMISSIBLE_SHAFT_STRESS_PA):
+    """Permissible tensile/compressive axial load of the shaft, P = sigma A, N (THK A15 eq 6).
+
+    A = pi d_r^2 / 4 (:func:`shaft_root_area_m2`); with sigma = 147 MPa this is THK's
+    P = 116 d_r^2 (d_r in mm; 147 pi / 4 = 115.45, which THK rounds to 116).
+    """
+    return np.asarray(stress_pa, dtype=float) * shaft_root_area_m2(root_diameter_m)
+
+
 def dn_value(diameter_m, speed_rpm):
     """DN = d [mm] * n [rpm] (THK A15 "DN Value"; d is the ball centre or nominal diameter)."""
     return np.asarray(diameter_m, dtype=float) * 1e3 * np.asarray(speed_rpm, dtype=float)

@@ -35,6 +35,7 @@ CHECKS = (
     "dn_value",
     "linear_speed",
     "buckling",
+    "shaft_yield",
     "static_load",
     "life",
     "support_bearing_life",
@@ -53,6 +54,8 @@ CHECK_DESCRIPTIONS = {
     "dn_value": "d_m x n / DN limit (d_m: ball-centre diameter)",
     "linear_speed": "peak linear speed / axis speed limit",
     "buckling": "peak axial load / (safety x Euler buckling load)",
+    "shaft_yield": "peak axial load / permissible tensile-compressive load sigma A of the "
+                   "shaft's root section",
     "static_load": "static safety x peak axial load / static load rating C0a",
     "life": "required life / L10 life",
     "support_bearing_life": "required life / L10 life of the fixed-side support bearing "

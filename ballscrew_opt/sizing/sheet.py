@@ -178,6 +178,17 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
               col["max_axial_load_n"], col["buckling_load_n"], "N", "THK A15 eq (5)",
               "" if drive.buckling_length_m is not None else
               "span = overall length (drive.buckling_length_m not given)"),
+        check("shaft_yield", "largest |axial load| of the cycle over the permissible "
+              "tensile-compressive load P = sigma A, A = pi d_r^2 / 4",
+              [_cat("screw", sm, "root_diameter_m", "d_r root diameter", "m",
+                    val["root_diameter_m"]),
+               _derived("A = pi d_r^2 / 4", "m^2",
+                        physics.shaft_root_area_m2(val["root_diameter_m"])),
+               _derived("sigma permissible stress", "Pa", physics.PERMISSIBLE_SHAFT_STRESS_PA,
+                        "THK A15 eq 6"),
+               _derived("F_max largest |axial load|", "N", col["max_axial_load_n"])],
+              col["max_axial_load_n"], col["shaft_yield_load_n"], "N",
+              "THK A15 eq (6): P = sigma A = 116 d_r^2 (d_r in mm), tension and compression"),
         check("static_load", "static safety x largest |axial load| over C0a",
               [_spec_input(spec, "margins.static_safety_fs", "f_s", ""),
                _cat("screw", sm, "static_load_rating_n", "C0a", "N",
