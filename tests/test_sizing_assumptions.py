@@ -69,7 +69,10 @@ def test_shipped_rig_spec_defaults_are_exactly_the_keys_it_omits():
                         # the hold rule (conservative: no friction credited)
                         "margins.rated_speed_rule", "margins.hold_rule",
                         # issue 20 item 5: the support bearing (none: not checked)
-                        "drive.support_bearing_rating_n"}
+                        "drive.support_bearing_rating_n",
+                        # issue 20 item 1: the accuracy budget (reported; no target)
+                        "drive.lead_accuracy_class", "drive.axial_clearance_m",
+                        "drive.temperature_rise_k", "move.accuracy_um"}
     by_key = {a["key"]: a for a in assumptions(spec)}
     assert by_key["drive.inertia_tolerance"] == {
         "key": "drive.inertia_tolerance", "value": 0.2, "unit": "", "source": "spec"}

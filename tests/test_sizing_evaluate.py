@@ -593,3 +593,52 @@ def test_shaft_yield_fails_a_thin_shaft():
     assert np.all(col["util_shaft_yield"][thin] > 2.16)
     np.testing.assert_allclose(col["util_shaft_yield"], col["max_axial_load_n"]
                                / col["shaft_yield_load_n"], rtol=1e-12)
+
+
+# --- the positioning-accuracy budget (issue 20 item 1) -----------------------------------
+def test_accuracy_budget_by_hand(toy):
+    # big + S10 on the toy axis, 0.2 m stroke, d_r 13 mm, F_max 32.30 N, L = 0.5 m (the
+    # overall length), C5 (18 um / 300 mm), 10 um clearance, dT 3 K, target 40 um:
+    # lead 18 x max(1, 0.2/0.3) = 18 um; elastic 32.30 x 0.5 / (2.06e11 x 1.3273e-4)
+    # = 0.5907 um; thermal 12e-6 x 3 x 0.2 = 7.2 um; sum 35.79 um, utilisation 0.8948.
+    from ballscrew_opt.sizing.evaluate import _evaluate_block
+
+    _, _, _, result = toy
+    i = _index(result, "big + S10")
+    assert result.columns["util_accuracy"][i] == 0.0  # no target: reported only
+    assert result.columns["accuracy_lead_m"][i] == 0.0  # no class: no lead term
+    spec = sizing_spec_from_dict({**TOY_SPEC, "move": {**TOY_SPEC["move"], "accuracy_um": 40.0},
+                                  "drive": {**TOY_SPEC["drive"], "lead_accuracy_class": "C5",
+                                            "axial_clearance_m": 10e-6,
+                                            "temperature_rise_k": 3.0}})
+    col = _evaluate_block(spec, result.candidates.take(np.array([i])))
+    f = col["max_axial_load_n"][0]
+    assert f == pytest.approx(32.30, abs=0.005)
+    assert col["accuracy_lead_m"][0] == pytest.approx(18e-6, rel=1e-12)
+    assert col["accuracy_elastic_m"][0] == pytest.approx(
+        f * 0.5 / (2.06e11 * math.pi * 0.013**2 / 4), rel=1e-12)
+    assert col["accuracy_elastic_m"][0] == pytest.approx(0.5907e-6, rel=2e-4)
+    assert col["accuracy_thermal_m"][0] == pytest.approx(7.2e-6, rel=1e-12)
+    assert col["accuracy_budget_m"][0] == pytest.approx(35.79e-6, rel=2e-4)
+    assert col["util_accuracy"][0] == pytest.approx(35.79 / 40.0, rel=2e-4)
+    # a 1 m stroke prorates the grade: C7 50 um x 1/0.3 = 166.7 um
+    long = sizing_spec_from_dict({**TOY_SPEC, "move": {**TOY_SPEC["move"], "stroke_m": 1.0},
+                                  "drive": {**TOY_SPEC["drive"], "screw_length_m": 1.2,
+                                            "lead_accuracy_class": "C7"}})
+    col = _evaluate_block(long, result.candidates.take(np.array([i])))
+    assert col["accuracy_lead_m"][0] == pytest.approx(50e-6 / 0.3, rel=1e-12)
+    assert col["accuracy_thermal_m"][0] == pytest.approx(12e-6 * 2.0 * 1.0, rel=1e-12)
+
+
+def test_accuracy_keys_are_checked():
+    from ballscrew_opt.errors import SpecError
+
+    for section, key, value, rule in (
+            ("drive", "lead_accuracy_class", "C4", "must be one of: C0, C1, C2, C3, C5, C7, "
+                                                   "C8, C10"),
+            ("drive", "axial_clearance_m", -1.0, "must be >= 0"),
+            ("drive", "temperature_rise_k", -1.0, "must be >= 0"),
+            ("move", "accuracy_um", 0.0, "must be > 0")):
+        data = {**TOY_SPEC, section: {**TOY_SPEC[section], key: value}}
+        with pytest.raises(SpecError, match=rf"^`{section}.{key}` \({value!r}\) {rule}$"):
+            sizing_spec_from_dict(data)

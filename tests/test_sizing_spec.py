@@ -39,7 +39,8 @@ def _with(section, key, value):
         ("move", "dwell_s", -1.0, "`move.dwell_s` (-1.0) must be >= 0"),
         ("move", "stroke_m", "far", "`move.stroke_m` ('far') must be a number"),
         ("move", "speed", 1.0, "`move.speed` is not a known key; valid keys in [move]: "
-                               "stroke_m, move_time_s, dwell_s, profile, accel_time_s"),
+                               "stroke_m, move_time_s, dwell_s, profile, accel_time_s, "
+                               "accuracy_um"),
         ("load", "mass_max_kg", 0.5,
          "`load.mass_min_kg` (1.0) must be <= `load.mass_max_kg` (0.5)"),
         ("load", "orientation", "diagonal",

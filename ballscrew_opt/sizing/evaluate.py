@@ -18,7 +18,8 @@ g in [1 - tol, 1 + tol]) and the box from :mod:`ballscrew_opt.sizing.physics`:
 Checks (utilisation = demand / allowance, pass when <= 1): move_time,
 peak_torque, rms_torque, motor_speed, critical_speed, dn_value, linear_speed,
 buckling, shaft_yield (THK A15 eq 6), static_load, life, support_bearing_life
-(:func:`support_bearing_life`), inertia_ratio (the vendors' load-to-motor ratio:
+(:func:`support_bearing_life`), accuracy (:mod:`ballscrew_opt.sizing.accuracy`),
+inertia_ratio (the vendors' load-to-motor ratio:
 screw + coupling + max load mass reflected, over the rotor; see
 :func:`load_inertia_kgm2`). No Python loop runs per candidate.
 """
@@ -36,6 +37,7 @@ from ballscrew_opt.axis import gravity_load, guide_friction_load
 from ballscrew_opt.envelope import tau_high
 from ballscrew_opt.planning.exact import move_times, required_symmetric_limit
 from ballscrew_opt.sizing import physics
+from ballscrew_opt.sizing.accuracy import accuracy_budget
 from ballscrew_opt.sizing.catalogue import Catalogue, motor_curves
 from ballscrew_opt.sizing.kinematics import closed_form_required_input, closed_form_times
 from ballscrew_opt.sizing.result import CHECKS, MARGIN_CHECKS, PASS_TOLERANCE, SizingResult
@@ -746,6 +748,8 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
     util["brake_hold"] = brake["util_brake_hold"]
     bearing = support_bearing_life(spec, c, forces_a, revs_a, revs_per_cycle, cycle_s)
     util["support_bearing_life"] = bearing.pop("util_support_bearing_life")
+    budget = accuracy_budget(spec, c["root_diameter_m"], f_max)
+    util["accuracy"] = budget.pop("util_accuracy")
     util = {name: np.nan_to_num(u, nan=np.inf) for name, u in util.items()}
     out = {
         **{f"util_{k}": v for k, v in util.items()},
@@ -785,6 +789,7 @@ def _evaluate_block(spec: SizingSpec, c: Candidates, detail: bool = False
         "life_h": life_h,
         "screw_revolutions_per_cycle": revs_per_cycle,
         **bearing,
+        **budget,
         "inertia_ratio": inertia_ratio,
         # The servo-held dwells' torque (NaN when the cycle has none).
         "hold_torque_nm": hold_torque + zero if hold_torque is not None else np.full(n, np.nan),

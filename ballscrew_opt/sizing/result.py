@@ -44,6 +44,7 @@ CHECKS = (
     "regen_energy",
     "regen_power",
     "brake_hold",
+    "accuracy",
 )
 CHECK_DESCRIPTIONS = {
     "move_time": "worst-case robust move time / required move time",
@@ -67,6 +68,8 @@ CHECK_DESCRIPTIONS = {
     "regen_energy": "regenerative energy of one braking move / drive absorption capacity",
     "regen_power": "average regenerative power over the cycle / braking resistor rating",
     "brake_hold": "brake safety x the load's holding torque / the brake's holding torque",
+    "accuracy": "worst-case positioning-accuracy budget / move.accuracy_um (not checked "
+                "without a target)",
 }
 #: Speed checks sit at exactly 1 whenever the operating plan cruises at its limit
 #: (the smallest-torque plan uses all the speed it may; under the peak rated-speed

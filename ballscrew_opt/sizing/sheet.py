@@ -241,6 +241,7 @@ def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -
               "not checked: no resistor rating in the spec or the motor row"
               if math.isnan(col["regen_power_capacity_w"]) else ""),
         _brake_check(check, spec, col, val, mm, sm),
+        _accuracy_check(check, spec, col, val, sm),
     ]
     cycle = [
         {"segment": int(p["segment"]), "phase": p["phase"],
@@ -368,6 +369,54 @@ def _support_bearing_check(check, spec, col, sm) -> dict:
                  "bearing's own preload is not added",
                  "; ".join(x for x in (note, "utilisation = required / calculated (the result "
                                         "must be >= the limit)") if x))
+
+
+def _accuracy_check(check, spec, col, val, sm) -> dict:
+    """The positioning-accuracy budget's row (issue 20 item 1): each term with its inputs,
+    their worst-case sum; checked only against ``move.accuracy_um``."""
+    from ballscrew_opt.sizing.accuracy import (
+        LEAD_REFERENCE_LENGTH_M,
+        LEAD_VARIATION_300_UM,
+        THERMAL_EXPANSION_PER_K,
+    )
+
+    drive = spec.drive
+    stroke = max(seg.stroke_m for seg in spec.segments() if seg.is_move)
+    grade = drive.lead_accuracy_class
+    um = 1e6
+    inputs = [
+        _derived("stroke (longest move)", "m", stroke),
+        _spec_input(spec, "drive.lead_accuracy_class", "lead accuracy class", "",
+                    grade if grade is not None else "none"),
+        _derived("e_300 travel variation per 300 mm", "um",
+                 LEAD_VARIATION_300_UM[grade] if grade is not None else math.nan,
+                 "JIS B 1192 (THK A15 'Lead Angle Accuracy')"),
+        _derived(f"lead: e_300 x max(1, stroke / {LEAD_REFERENCE_LENGTH_M:g} m)", "um",
+                 col["accuracy_lead_m"] * um),
+        _spec_input(spec, "drive.axial_clearance_m", "axial clearance", "m"),
+        _derived("F_max largest |axial load|", "N", col["max_axial_load_n"]),
+        _spec_input(spec, "drive.buckling_length_m", "L nut-to-thrust-support span", "m",
+                    drive.buckling_span_m),
+        _derived("E", "Pa", physics.STEEL_YOUNG_MODULUS_PA, "THK A15"),
+        _derived("A = pi d_r^2 / 4", "m^2", physics.shaft_root_area_m2(val["root_diameter_m"]),
+                 f"catalogue screw {sm} `root_diameter_m`"),
+        _derived("elastic: F_max L / (E A)", "um", col["accuracy_elastic_m"] * um),
+        _derived("rho thermal expansion", "1/K", THERMAL_EXPANSION_PER_K, "THK A15 (steel)"),
+        _spec_input(spec, "drive.temperature_rise_k", "dT temperature rise", "K"),
+        _derived("thermal: rho dT stroke", "um", col["accuracy_thermal_m"] * um),
+    ]
+    target = spec.move.accuracy_um
+    notes = [n for n in (
+        "not checked: no move.accuracy_um (the budget is reported)" if target is None else "",
+        "lead term left out: no drive.lead_accuracy_class" if grade is None else "",
+        "without the nut's and the support bearings' elastic deflection, the mounting and "
+        "the guide") if n]
+    return check("accuracy", "worst-case sum: lead accuracy + axial clearance + F_max L / (E A) "
+                 "+ rho dT stroke", inputs, col["accuracy_budget_m"] * um,
+                 math.nan if target is None else target, "um",
+                 "THK A15 'Studying the Positioning Accuracy' (lead angle accuracy, axial "
+                 "clearance, axial rigidity of the screw shaft, thermal displacement)",
+                 "; ".join(notes))
 
 
 def _gear_inputs(spec, n_motor: float, n_screw: float) -> list[dict]:

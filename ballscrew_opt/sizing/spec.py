@@ -97,6 +97,10 @@ class SizingMove:
         accelerating, half braking).
     accel_time_s : float, s, optional
         Acceleration (= deceleration) time of the trapezoid; 0 < t_a <= t / 2.
+    accuracy_um : float, um, > 0, optional
+        Positioning-accuracy target: the worst-case budget (lead accuracy, axial
+        clearance, the shaft's elastic and thermal elongation) is checked against it.
+        Not given: the budget is reported on the sheet, not checked.
     """
 
     SECTION: ClassVar[str] = "move"
@@ -105,8 +109,11 @@ class SizingMove:
     dwell_s: float = 0.0
     profile: str = "plan"
     accel_time_s: float | None = None
+    accuracy_um: float | None = None
 
     def __post_init__(self) -> None:
+        if self.accuracy_um is not None:
+            _positive(self, "accuracy_um")
         if self.stroke_m is not None:
             _positive(self, "stroke_m")
         if self.move_time_s is not None:
@@ -358,6 +365,17 @@ class SizingDrive:
         that takes the screw's thrust in both directions, e.g. an angular-contact pair).
         Default: the screw row's ``support_bearing_rating_n``; neither: the bearing's
         life is reported as not checked.
+    lead_accuracy_class : str, optional
+        The screw's lead-accuracy grade (JIS B 1192): ``C0``, ``C1``, ``C2``, ``C3``,
+        ``C5``, ``C7``, ``C8`` or ``C10``; its travel variation per 300 mm enters the
+        accuracy budget (:data:`ballscrew_opt.sizing.accuracy.LEAD_VARIATION_300_UM`).
+        Not given: the lead term is left out of the budget (said on the sheet).
+    axial_clearance_m : float, m, >= 0, default 0
+        The nut's axial clearance (backlash) in the accuracy budget; 0 for a
+        preloaded nut.
+    temperature_rise_k : float, K, >= 0, default 2
+        The shaft's temperature rise over the stroke in the accuracy budget
+        (thermal elongation rho dT stroke, rho = 12e-6 1/K).
     gear_ratio : float, > 0, default 1
         A gear stage (belt or gearbox) between motor and screw: motor turns per
         screw turn R (2 for a 1:2 reduction, Yaskawa's "1/R = 1/2"). The motor
@@ -404,6 +422,9 @@ class SizingDrive:
     brake_holding_torque_nm: float | None = None
     brake_inertia_kgm2: float | None = None
     support_bearing_rating_n: float | None = None
+    lead_accuracy_class: str | None = None
+    axial_clearance_m: float = 0.0
+    temperature_rise_k: float = 2.0
     gear_ratio: float = 1.0
     gear_inertia_kgm2: float = 0.0
     gear_efficiency: float = 1.0
@@ -464,6 +485,14 @@ class SizingDrive:
         _positive(self, "gear_inertia_kgm2", allow_zero=True)
         if self.support_bearing_rating_n is not None:
             _positive(self, "support_bearing_rating_n")
+        _positive(self, "axial_clearance_m", "temperature_rise_k", allow_zero=True)
+        if self.lead_accuracy_class is not None:
+            from ballscrew_opt.sizing.accuracy import LEAD_VARIATION_300_UM
+
+            if self.lead_accuracy_class not in LEAD_VARIATION_300_UM:
+                raise SpecError(f"{_key(s, 'lead_accuracy_class')} "
+                                f"({self.lead_accuracy_class!r}) must be one of: "
+                                + ", ".join(LEAD_VARIATION_300_UM))
         _positive(
             self, "preload_n", "coupling_inertia_kgm2", "motor_damping_min_nms_rad",
             "screw_damping_min_nms_rad", "disturbance_torque_nm", allow_zero=True,
@@ -674,7 +703,7 @@ TEXT_KEYS = {("load", "orientation"), ("drive", "end_fixity"), ("drive", "buckli
              ("margins", "torque_speed"), ("margins", "rated_speed_rule"),
              ("margins", "hold_rule"),
              ("drive", "motor_model"),
-             ("drive", "screw_model")}
+             ("drive", "screw_model"), ("drive", "lead_accuracy_class")}
 #: Most segments a [[cycle]] may have.
 MAX_SEGMENTS = 64
 
