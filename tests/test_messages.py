@@ -178,9 +178,10 @@ def test_a_regen_capacity_of_1e_minus_300_prints_short_numbers(tmp_path):
     path.write_text(spec.replace("regen_energy_capacity_j = 10.0",
                                  "regen_energy_capacity_j = 1e-300"), encoding="utf-8")
     line = _error_line(["size", path], code=3)
-    # 1.57 J against 1e-300 J: a utilisation of 1.57e300, 1.57e302 % over
-    assert "nearest miss at utilisation 1.57e+300 (1.57e+302 % over;" in line
-    assert "1.57 J per braking against 1e-300 J capacity" in line
+    # 1.62 J against 1e-300 J: a utilisation of 1.62e300, 1.62e302 % over (the nearest
+    # candidate since the vendors' rated-speed rule, issue 20; 1.57 J before)
+    assert "nearest miss at utilisation 1.62e+300 (1.62e+302 % over;" in line
+    assert "1.62 J per braking against 1e-300 J capacity" in line
 
 
 def test_a_1e_minus_30_m_screw_prints_a_short_speed(tmp_path):

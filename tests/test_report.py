@@ -595,7 +595,10 @@ def test_report_json_holds_the_calculation_sheet(data, sheet):
 
     assert data["sizing"]["sheet"] == to_jsonable(sheet)
     assert sheet["name"] == data["sizing"]["best"][0]["name"] == "HG-KR053 + 1520"
-    assert len(sheet["checks"]) == 14 and sheet["profile"] == "plan"
+    from ballscrew_opt.sizing.result import CHECKS
+
+    assert sorted(c["check"] for c in sheet["checks"]) == sorted(CHECKS)  # every check once
+    assert sheet["profile"] == "plan"
 
 
 def test_appendix_c_prints_the_calculation_sheet(markdown, sheet):
@@ -627,9 +630,11 @@ def test_appendix_c_prints_the_calculation_sheet(markdown, sheet):
     expected = [(c, i) for c in sheet["checks"] for i in c["inputs"]]
     assert len(inputs) == len(expected) >= 14
     for cells, (c, item) in zip(inputs, expected, strict=True):
-        assert cells[1:3] == [c["check"], item["name"]]
+        # a "|" in a name (F_max largest |axial load|) is escaped in the Markdown cell
+        assert cells[1:3] == [c["check"], item["name"].replace("|", "\\|")]
         _printed(cells[3], item["value"])
-        assert cells[4] == (item["unit"] or "–") and cells[5] == item["source"]
+        assert cells[4] == (item["unit"] or "–")
+        assert cells[5] == item["source"].replace("|", "\\|")
 
 
 def test_sizing_section_names_the_profile_regeneration_and_cycle(markdown, sheet):
