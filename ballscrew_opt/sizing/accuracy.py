@@ -26,7 +26,9 @@ from ballscrew_opt.sizing import physics
 #: printed in THK's General Catalog A15 "Lead Angle Accuracy": fluctuation/300 mm of
 #: C0-C5, and the +-travel error per 300 mm of C7, C8, C10). C7 (50) and C10 (210)
 #: confirmed by a stored copy of a ball-screw catalogue's JIS B 1192 table (ABBA,
-#: 6.1.1); C0-C5 and C8 as recalled, not confirmed in a stored copy.
+#: 6.1.1); C3 (8) and C5 (18) agree with the travel variation V_u of a maker's JIS
+#: table for thread lengths up to 100 mm, where V_u equals V_300 (DINGS' Motion,
+#: "precision features", C3/C5 table); C0-C2 and C8 as recalled, not confirmed.
 LEAD_VARIATION_300_UM = {"C0": 3.5, "C1": 5.0, "C2": 7.0, "C3": 8.0, "C5": 18.0,
                          "C7": 50.0, "C8": 100.0, "C10": 210.0}
 #: Length over which the grades' variation is given, m.
