@@ -27,9 +27,15 @@ COUNTS = 2**17
 TS = 1e-3
 
 
-def _log(beta, alpha, load, d_of_t):
+def _lift(t):
+    return 0.45 if t < 0.15 else -0.1
+
+
+def _log(beta, alpha, load, d_of_t, drive=_lift):
+    """The encoder log of a move from rest under the input ``drive(t)`` (the load held
+    from 0.3 s on), integrated by scipy's solve_ivp; the default lifts the load."""
     def u_of(t):
-        return 0.45 if t < 0.15 else (-0.1 if t < 0.3 else load)
+        return drive(t) if t < 0.3 else load
 
     n = 400
     u = np.array([u_of(k * TS) for k in range(n)])
@@ -84,22 +90,9 @@ def _learnt(counts, u, load, earlier=None):
                            learn_load=True, earlier=earlier)
 
 
-def _down_log(beta, alpha, load, d_of_t):
-    """A move down from rest: the input below the load lets gravity drive it."""
-    def u_of(t):
-        return 0.0 if t < 0.1 else (0.3 if t < 0.2 else load)
-
-    n = 400
-    u = np.array([u_of(k * TS) for k in range(n)])
-
-    def rhs(t, y):
-        k = min(int(t / TS), n - 1)
-        return [y[1], (u[k] + d_of_t(t) - alpha * y[1] - load) / beta]
-
-    times = np.arange(n) * TS
-    sol = solve_ivp(rhs, (0.0, times[-1]), [0.0, 0.0], t_eval=times, max_step=TS / 4,
-                    rtol=1e-11, atol=1e-14)
-    return np.floor(sol.y[0] / (2 * math.pi / COUNTS)), u
+def _lower(t):
+    """A move down: the input below the load lets gravity drive it, then brakes."""
+    return 0.0 if t < 0.1 else 0.3
 
 
 def test_the_load_learnt_as_an_unknown_keeps_the_truth_and_a_move_each_way_separates_it():
@@ -114,7 +107,7 @@ def test_the_load_learnt_as_an_unknown_keeps_the_truth_and_a_move_each_way_separ
         phase = rng.uniform(0, 2 * math.pi)
         d_of_t = lambda t, p=phase: D * math.sin(40 * t + p)  # noqa: E731
         up = _learnt(*_log(beta, alpha, true_load, d_of_t), load)
-        both = _learnt(*_down_log(beta, alpha, true_load, d_of_t), load, earlier=up)
+        both = _learnt(*_log(beta, alpha, true_load, d_of_t, _lower), load, earlier=up)
         for result in (up, both):
             assert result.consistent and result.learns_load
             b0, b1, a0, a1, c0, c1, l0, l1 = result.box
@@ -124,6 +117,6 @@ def test_the_load_learnt_as_an_unknown_keeps_the_truth_and_a_move_each_way_separ
         for name in ("beta", "alpha", "constant_load"):  # an intersection: never wider
             assert narrowed_both[name] >= narrowed_up[name] - 1e-6
         # this move's speed changes already separate L (97-98 % of its prior width
-        # removed by the move up); the move down leaves 0.33-0.49 of what remained
+        # removed by the move up); the move down leaves 0.34-0.49 of what remained
         left_up, left_both = (100.0 - x["constant_load"] for x in (narrowed_up, narrowed_both))
         assert left_both <= 0.7 * left_up
