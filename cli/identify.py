@@ -10,10 +10,6 @@ import typer
 
 from bsopt.common import ForceOption, JsonOption, print_json, read_problem
 
-KEYS = ("beta_min", "beta_max", "alpha_min", "alpha_max")
-FRICTION_KEYS = KEYS + ("coulomb_min", "coulomb_max")
-LOAD_KEYS = FRICTION_KEYS + ("constant_load_min", "constant_load_max")
-
 
 def _table(result, problem, log):
     from rich.table import Table
@@ -24,7 +20,9 @@ def _table(result, problem, log):
     table.add_column("identified", justify="right")
     table.add_column("narrowed", justify="right")
     narrowed = result.to_dict()["narrowed_percent"]
-    keys = {4: KEYS, 6: FRICTION_KEYS, 8: LOAD_KEYS}[len(result.box)]
+    from ballscrew_opt.identification.bounds import EXTENDED_KEYS  # (beta, alpha, f_c, L)
+
+    keys = EXTENDED_KEYS[:len(result.box)]
     for k, key in enumerate(keys):
         if key.startswith("coulomb") and not problem.plant.has_coulomb:
             continue  # learning the load alone: no friction in the problem

@@ -46,6 +46,15 @@ def _derived(name: str, unit: str, value, how: str = "derived") -> dict:
     return {"name": name, "value": float(value), "unit": unit, "source": how}
 
 
+def _key_or_column(spec, key: str, name: str, unit: str, value, kind: str, model: str) -> dict:
+    """An input given by the spec key ``key`` (section.field) when set, else by the
+    catalogue row's column of the same field name (NaN when neither has it)."""
+    section, field = key.split(".")
+    if getattr(getattr(spec, section), field) is not None:
+        return _spec_input(spec, key, name, unit)
+    return _derived(name, unit, value, f"catalogue {kind} {model} `{field}`")
+
+
 def calculation_sheet(result: SizingResult, rank: int = 1, name: str = "rank") -> dict[str, Any]:
     """The calculation sheet of the ``rank``-th passing candidate (1 = best).
 
@@ -301,12 +310,8 @@ def _brake_check(check, spec, col, val, mm, sm) -> dict:
     drive, load = spec.drive, spec.load
     vertical = load.orientation == "vertical"
     held = col["brake_holding_torque_nm"]
-    if drive.brake_holding_torque_nm is not None:
-        held_input = _spec_input(spec, "drive.brake_holding_torque_nm", "T_brake holding",
-                                 "N m")
-    else:
-        held_input = _derived("T_brake holding", "N m", held,
-                              f"catalogue motor {mm} `brake_holding_torque_nm`")
+    held_input = _key_or_column(spec, "drive.brake_holding_torque_nm", "T_brake holding",
+                                "N m", held, "motor", mm)
     inputs = [
         _spec_input(spec, "load.mass_max_kg", "m held mass", "kg"),
         _derived("m g (vertical)", "N", load.mass_max_kg * physics.GRAVITY_M_S2 if vertical
@@ -344,14 +349,10 @@ def _brake_check(check, spec, col, val, mm, sm) -> dict:
 def _support_bearing_check(check, spec, col, sm) -> dict:
     """The fixed-side support bearing's life row: C_a (spec key or screw row), the mean
     load of both directions, f_w, the screw turns per cycle; not checked without C_a."""
-    m, drive = spec.margins, spec.drive
+    m = spec.margins
     rating = col["support_bearing_rating_n"]
-    if drive.support_bearing_rating_n is not None:
-        rating_input = _spec_input(spec, "drive.support_bearing_rating_n", "C_a bearing",
-                                   "N")
-    else:
-        rating_input = _derived("C_a bearing", "N", rating,
-                                f"catalogue screw {sm} `support_bearing_rating_n`")
+    rating_input = _key_or_column(spec, "drive.support_bearing_rating_n", "C_a bearing", "N",
+                                  rating, "screw", sm)
     note = ("not checked: no drive.support_bearing_rating_n and no support_bearing_rating_n "
             "in the screw row" if math.isnan(rating) else "")
     return check("support_bearing_life", "L_h = (C_a/(f_w F_m))^3 1e6 rev / (rev per cycle) x "
