@@ -380,7 +380,8 @@ MAX_ROUNDS_PER_STEP = 2
 #: (and the search refined around them) up to this many times: a box whose requests
 #: exceed the limits at every margin of the coarse grid (a written vertical lift with
 #: dry friction asked 1.689 N m of 1.67 at a margin of 0.225 N m, and settles within the
-#: limits at 0.35 N m) needs more margin than the grid's 4 % of the input range.
+#: limits at 0.35 N m: `bsopt simulate` of tune's best setting with the margin edited by
+#: hand) needs more margin than the grid's 4 % of the input range.
 MARGIN_DOUBLINGS = 3
 #: Best search settings simulated again exactly as ``bsopt simulate`` runs them.
 VERIFY = 3
